@@ -73,26 +73,6 @@ def quat_to_rot(q, R):
 
 
 @njit(**_JIT)
-def quat_to_rot_dir(q, dq, dR):
-    """Directional derivative of :func:`quat_to_rot` at q along dq, written into dR."""
-    n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
-    s = 1.0 / n2
-    ds = -2.0 * s * s * (q[0] * dq[0] + q[1] * dq[1] + q[2] * dq[2] + q[3] * dq[3])
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    dw, dx, dy, dz = dq[0], dq[1], dq[2], dq[3]
-    # R = I + 2 s A(q) off the identity; dR = 2 (ds A + s dA)
-    dR[0, 0] = -2.0 * (ds * (y * y + z * z) + s * 2.0 * (y * dy + z * dz))
-    dR[0, 1] = 2.0 * (ds * (x * y - w * z) + s * (dx * y + x * dy - dw * z - w * dz))
-    dR[0, 2] = 2.0 * (ds * (x * z + w * y) + s * (dx * z + x * dz + dw * y + w * dy))
-    dR[1, 0] = 2.0 * (ds * (x * y + w * z) + s * (dx * y + x * dy + dw * z + w * dz))
-    dR[1, 1] = -2.0 * (ds * (x * x + z * z) + s * 2.0 * (x * dx + z * dz))
-    dR[1, 2] = 2.0 * (ds * (y * z - w * x) + s * (dy * z + y * dz - dw * x - w * dx))
-    dR[2, 0] = 2.0 * (ds * (x * z - w * y) + s * (dx * z + x * dz - dw * y - w * dy))
-    dR[2, 1] = 2.0 * (ds * (y * z + w * x) + s * (dy * z + y * dz + dw * x + w * dx))
-    dR[2, 2] = -2.0 * (ds * (x * x + y * y) + s * 2.0 * (x * dx + y * dy))
-
-
-@njit(**_JIT)
 def quat_mul(a, b, out):
     """Hamilton product out = a (x) b (scalar first). out must not alias a or b."""
     out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
@@ -186,77 +166,245 @@ def _rhs(y, prm, dy, R):
 
 
 @njit(**_JIT)
-def _rhs_with_tangents(y, W, c0, c1, prm, inv_len, len_col, dy, dW, R, dR, u, du, v, dv):
-    """dy = f(y) and dW[:, j] = (df/dy) W[:, j] for c0 <= j < c1 (+ f/len on len_col)."""
-    quat_to_rot(y[3:7], R)
-    n = y[7:10]
-    m = y[10:13]
-    cos = prm[9] > 0.5
-    for a in range(3):
-        u[a] = prm[a] * (R[0, a] * m[0] + R[1, a] * m[1] + R[2, a] * m[2])
-        if cos:
-            v[a] = prm[3 + a] * (R[0, a] * n[0] + R[1, a] * n[1] + R[2, a] * n[2])
-        else:
-            v[a] = 0.0
-    v[2] += 1.0
-    pd0 = R[0, 0] * v[0] + R[0, 1] * v[1] + R[0, 2] * v[2]
-    pd1 = R[1, 0] * v[0] + R[1, 1] * v[1] + R[1, 2] * v[2]
-    pd2 = R[2, 0] * v[0] + R[2, 1] * v[1] + R[2, 2] * v[2]
+def _stage(y, W, c0, c1, prm, inv_len, len_col, dy, W0, Wout, Acc, a, kind):
+    """One RK4 stage of the state and its tangents, fused with the stage combination.
+
+    dy = f(y); with d_c = (df/dy) W[:, c] for c0 <= c < c1 (+ f/len on len_col):
+    kind 0 (first stage): Acc = d, Wout = W0 + a d; kind 1 (middle): Acc += 2 d,
+    Wout = W0 + a d; kind 2 (last): W0 += a (Acc + d). Rows 0-2 (dp) of W are never read
+    (f does not depend on p); rows 7-9 (dn) are constant except in the length column
+    (dn' = 0 without self-weight, f/len in the length column), so they are only written there.
+    Wout may be W (each column is read before it is written).
+    """
     w, x, yq, z = y[3], y[4], y[5], y[6]
+    s = 1.0 / (w * w + x * x + yq * yq + z * z)
+    R00 = 1.0 - 2.0 * s * (yq * yq + z * z)
+    R01 = 2.0 * s * (x * yq - w * z)
+    R02 = 2.0 * s * (x * z + w * yq)
+    R10 = 2.0 * s * (x * yq + w * z)
+    R11 = 1.0 - 2.0 * s * (x * x + z * z)
+    R12 = 2.0 * s * (yq * z - w * x)
+    R20 = 2.0 * s * (x * z - w * yq)
+    R21 = 2.0 * s * (yq * z + w * x)
+    R22 = 1.0 - 2.0 * s * (x * x + yq * yq)
+    n0, n1, n2 = y[7], y[8], y[9]
+    m0, m1, m2 = y[10], y[11], y[12]
+    mb0 = R00 * m0 + R10 * m1 + R20 * m2
+    mb1 = R01 * m0 + R11 * m1 + R21 * m2
+    mb2 = R02 * m0 + R12 * m1 + R22 * m2
+    k0, k1, k2 = prm[0], prm[1], prm[2]
+    u0 = k0 * mb0
+    u1 = k1 * mb1
+    u2 = k2 * mb2
+    cos = prm[9] > 0.5
+    if cos:
+        nb0 = R00 * n0 + R10 * n1 + R20 * n2
+        nb1 = R01 * n0 + R11 * n1 + R21 * n2
+        nb2 = R02 * n0 + R12 * n1 + R22 * n2
+        v0 = prm[3] * nb0
+        v1 = prm[4] * nb1
+        v2 = prm[5] * nb2 + 1.0
+    else:
+        nb0 = nb1 = nb2 = 0.0
+        v0 = 0.0
+        v1 = 0.0
+        v2 = 1.0
+    pd0 = R00 * v0 + R01 * v1 + R02 * v2
+    pd1 = R10 * v0 + R11 * v1 + R12 * v2
+    pd2 = R20 * v0 + R21 * v1 + R22 * v2
     dy[0] = pd0
     dy[1] = pd1
     dy[2] = pd2
-    dy[3] = 0.5 * (-x * u[0] - yq * u[1] - z * u[2])
-    dy[4] = 0.5 * (w * u[0] + yq * u[2] - z * u[1])
-    dy[5] = 0.5 * (w * u[1] - x * u[2] + z * u[0])
-    dy[6] = 0.5 * (w * u[2] + x * u[1] - yq * u[0])
+    dy[3] = 0.5 * (-x * u0 - yq * u1 - z * u2)
+    dy[4] = 0.5 * (w * u0 + yq * u2 - z * u1)
+    dy[5] = 0.5 * (w * u1 - x * u2 + z * u0)
+    dy[6] = 0.5 * (w * u2 + x * u1 - yq * u0)
     dy[7] = -prm[6]
     dy[8] = -prm[7]
     dy[9] = -prm[8]
-    dy[10] = -(pd1 * n[2] - pd2 * n[1])
-    dy[11] = -(pd2 * n[0] - pd0 * n[2])
-    dy[12] = -(pd0 * n[1] - pd1 * n[0])
-    for j in range(c0, c1):
-        dq = W[3:7, j]
-        quat_to_rot_dir(y[3:7], dq, dR)
-        dn0, dn1, dn2 = W[7, j], W[8, j], W[9, j]
-        dm0, dm1, dm2 = W[10, j], W[11, j], W[12, j]
-        for a in range(3):
-            du[a] = prm[a] * (
-                dR[0, a] * m[0] + dR[1, a] * m[1] + dR[2, a] * m[2]
-                + R[0, a] * dm0 + R[1, a] * dm1 + R[2, a] * dm2
-            )
-            if cos:
-                dv[a] = prm[3 + a] * (
-                    dR[0, a] * n[0] + dR[1, a] * n[1] + dR[2, a] * n[2]
-                    + R[0, a] * dn0 + R[1, a] * dn1 + R[2, a] * dn2
-                )
-            else:
-                dv[a] = 0.0
-        dpd0 = dR[0, 0] * v[0] + dR[0, 1] * v[1] + dR[0, 2] * v[2]
-        dpd1 = dR[1, 0] * v[0] + dR[1, 1] * v[1] + dR[1, 2] * v[2]
-        dpd2 = dR[2, 0] * v[0] + dR[2, 1] * v[1] + dR[2, 2] * v[2]
+    dy[10] = -(pd1 * n2 - pd2 * n1)
+    dy[11] = -(pd2 * n0 - pd0 * n2)
+    dy[12] = -(pd0 * n1 - pd1 * n0)
+    s2 = 2.0 * s
+    for c in range(c0, c1):
+        dw = W[3, c]
+        dx = W[4, c]
+        dyy = W[5, c]
+        dz = W[6, c]
+        dn0 = W[7, c]
+        dn1 = W[8, c]
+        dn2 = W[9, c]
+        dm0 = W[10, c]
+        dm1 = W[11, c]
+        dm2 = W[12, c]
+        # dR = R hat(om), om = 2 vec(conj(q) (x) dq) / |q|^2 (exact for R(q/|q|))
+        om0 = s2 * (w * dx - x * dw - yq * dz + z * dyy)
+        om1 = s2 * (w * dyy - yq * dw - z * dx + x * dz)
+        om2 = s2 * (w * dz - z * dw - x * dyy + yq * dx)
+        # d(R^T m) = mb x om + R^T dm
+        du0 = k0 * (mb1 * om2 - mb2 * om1 + R00 * dm0 + R10 * dm1 + R20 * dm2)
+        du1 = k1 * (mb2 * om0 - mb0 * om2 + R01 * dm0 + R11 * dm1 + R21 * dm2)
+        du2 = k2 * (mb0 * om1 - mb1 * om0 + R02 * dm0 + R12 * dm1 + R22 * dm2)
+        # dp' = R (om x v + dv)
+        a0 = om1 * v2 - om2 * v1
+        a1 = om2 * v0 - om0 * v2
+        a2 = om0 * v1 - om1 * v0
         if cos:
-            dpd0 += R[0, 0] * dv[0] + R[0, 1] * dv[1] + R[0, 2] * dv[2]
-            dpd1 += R[1, 0] * dv[0] + R[1, 1] * dv[1] + R[1, 2] * dv[2]
-            dpd2 += R[2, 0] * dv[0] + R[2, 1] * dv[1] + R[2, 2] * dv[2]
-        dW[0, j] = dpd0
-        dW[1, j] = dpd1
-        dW[2, j] = dpd2
-        dw, dx, dyq, dz = dq[0], dq[1], dq[2], dq[3]
-        dW[3, j] = 0.5 * (-dx * u[0] - dyq * u[1] - dz * u[2] - x * du[0] - yq * du[1] - z * du[2])
-        dW[4, j] = 0.5 * (dw * u[0] + dyq * u[2] - dz * u[1] + w * du[0] + yq * du[2] - z * du[1])
-        dW[5, j] = 0.5 * (dw * u[1] - dx * u[2] + dz * u[0] + w * du[1] - x * du[2] + z * du[0])
-        dW[6, j] = 0.5 * (dw * u[2] + dx * u[1] - dyq * u[0] + w * du[2] + x * du[1] - yq * du[0])
-        dW[7, j] = 0.0
-        dW[8, j] = 0.0
-        dW[9, j] = 0.0
-        dW[10, j] = -(dpd1 * n[2] - dpd2 * n[1] + pd1 * dn2 - pd2 * dn1)
-        dW[11, j] = -(dpd2 * n[0] - dpd0 * n[2] + pd2 * dn0 - pd0 * dn2)
-        dW[12, j] = -(dpd0 * n[1] - dpd1 * n[0] + pd0 * dn1 - pd1 * dn0)
-        if j == len_col:
-            for r in range(N_STATE):
-                dW[r, j] += dy[r] * inv_len
+            a0 += prm[3] * (nb1 * om2 - nb2 * om1 + R00 * dn0 + R10 * dn1 + R20 * dn2)
+            a1 += prm[4] * (nb2 * om0 - nb0 * om2 + R01 * dn0 + R11 * dn1 + R21 * dn2)
+            a2 += prm[5] * (nb0 * om1 - nb1 * om0 + R02 * dn0 + R12 * dn1 + R22 * dn2)
+        dp0 = R00 * a0 + R01 * a1 + R02 * a2
+        dp1 = R10 * a0 + R11 * a1 + R12 * a2
+        dp2 = R20 * a0 + R21 * a1 + R22 * a2
+        d3 = 0.5 * (-dx * u0 - dyy * u1 - dz * u2 - x * du0 - yq * du1 - z * du2)
+        d4 = 0.5 * (dw * u0 + dyy * u2 - dz * u1 + w * du0 + yq * du2 - z * du1)
+        d5 = 0.5 * (dw * u1 - dx * u2 + dz * u0 + w * du1 - x * du2 + z * du0)
+        d6 = 0.5 * (dw * u2 + dx * u1 - dyy * u0 + w * du2 + x * du1 - yq * du0)
+        d10 = -(dp1 * n2 - dp2 * n1 + pd1 * dn2 - pd2 * dn1)
+        d11 = -(dp2 * n0 - dp0 * n2 + pd2 * dn0 - pd0 * dn2)
+        d12 = -(dp0 * n1 - dp1 * n0 + pd0 * dn1 - pd1 * dn0)
+        if kind == 0:
+            Acc[0, c] = dp0
+            Acc[1, c] = dp1
+            Acc[2, c] = dp2
+            Acc[3, c] = d3
+            Acc[4, c] = d4
+            Acc[5, c] = d5
+            Acc[6, c] = d6
+            Acc[10, c] = d10
+            Acc[11, c] = d11
+            Acc[12, c] = d12
+        elif kind == 1:
+            Acc[0, c] += 2.0 * dp0
+            Acc[1, c] += 2.0 * dp1
+            Acc[2, c] += 2.0 * dp2
+            Acc[3, c] += 2.0 * d3
+            Acc[4, c] += 2.0 * d4
+            Acc[5, c] += 2.0 * d5
+            Acc[6, c] += 2.0 * d6
+            Acc[10, c] += 2.0 * d10
+            Acc[11, c] += 2.0 * d11
+            Acc[12, c] += 2.0 * d12
+        else:
+            dp0 += Acc[0, c]
+            dp1 += Acc[1, c]
+            dp2 += Acc[2, c]
+            d3 += Acc[3, c]
+            d4 += Acc[4, c]
+            d5 += Acc[5, c]
+            d6 += Acc[6, c]
+            d10 += Acc[10, c]
+            d11 += Acc[11, c]
+            d12 += Acc[12, c]
+        Wout[0, c] = W0[0, c] + a * dp0
+        Wout[1, c] = W0[1, c] + a * dp1
+        Wout[2, c] = W0[2, c] + a * dp2
+        Wout[3, c] = W0[3, c] + a * d3
+        Wout[4, c] = W0[4, c] + a * d4
+        Wout[5, c] = W0[5, c] + a * d5
+        Wout[6, c] = W0[6, c] + a * d6
+        Wout[10, c] = W0[10, c] + a * d10
+        Wout[11, c] = W0[11, c] + a * d11
+        Wout[12, c] = W0[12, c] + a * d12
+    if c0 <= len_col < c1:
+        # the length column also carries f / len (all rows, dn rows included)
+        L = len_col
+        for r in range(N_STATE):
+            e = dy[r] * inv_len
+            if 7 <= r <= 9:
+                if kind == 0:
+                    Acc[r, L] = e
+                    Wout[r, L] = W0[r, L] + a * e
+                elif kind == 1:
+                    Acc[r, L] += 2.0 * e
+                    Wout[r, L] = W0[r, L] + a * e
+                else:
+                    W0[r, L] += a * (Acc[r, L] + e)
+            else:
+                if kind == 0:
+                    Acc[r, L] += e
+                elif kind == 1:
+                    Acc[r, L] += 2.0 * e
+                Wout[r, L] += a * e
+
+
+@njit(**_JIT)
+def _f(w, x, yq, z, n0, n1, n2, m0, m1, m2, prm):
+    """Right-hand side of the rod ODE on scalars (p does not enter): returns
+    (p', q', n', m') as a 13-tuple. Same arithmetic as _rhs."""
+    s = 1.0 / (w * w + x * x + yq * yq + z * z)
+    R00 = 1.0 - 2.0 * s * (yq * yq + z * z)
+    R01 = 2.0 * s * (x * yq - w * z)
+    R02 = 2.0 * s * (x * z + w * yq)
+    R10 = 2.0 * s * (x * yq + w * z)
+    R11 = 1.0 - 2.0 * s * (x * x + z * z)
+    R12 = 2.0 * s * (yq * z - w * x)
+    R20 = 2.0 * s * (x * z - w * yq)
+    R21 = 2.0 * s * (yq * z + w * x)
+    R22 = 1.0 - 2.0 * s * (x * x + yq * yq)
+    u0 = prm[0] * (R00 * m0 + R10 * m1 + R20 * m2)
+    u1 = prm[1] * (R01 * m0 + R11 * m1 + R21 * m2)
+    u2 = prm[2] * (R02 * m0 + R12 * m1 + R22 * m2)
+    if prm[9] > 0.5:
+        v0 = prm[3] * (R00 * n0 + R10 * n1 + R20 * n2)
+        v1 = prm[4] * (R01 * n0 + R11 * n1 + R21 * n2)
+        v2 = prm[5] * (R02 * n0 + R12 * n1 + R22 * n2) + 1.0
+    else:
+        v0 = 0.0
+        v1 = 0.0
+        v2 = 1.0
+    pd0 = R00 * v0 + R01 * v1 + R02 * v2
+    pd1 = R10 * v0 + R11 * v1 + R12 * v2
+    pd2 = R20 * v0 + R21 * v1 + R22 * v2
+    return (pd0, pd1, pd2,
+            0.5 * (-x * u0 - yq * u1 - z * u2),
+            0.5 * (w * u0 + yq * u2 - z * u1),
+            0.5 * (w * u1 - x * u2 + z * u0),
+            0.5 * (w * u2 + x * u1 - yq * u0),
+            -prm[6], -prm[7], -prm[8],
+            -(pd1 * n2 - pd2 * n1),
+            -(pd2 * n0 - pd0 * n2),
+            -(pd0 * n1 - pd1 * n0))
+
+
+@njit(**_JIT)
+def _integrate_end(y0, length, nsteps, prm, y_end):
+    """RK4 like integrate, end state only, into y_end (no allocation: scalar registers)."""
+    h = length / nsteps
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    p0, p1, p2 = y0[0], y0[1], y0[2]
+    w, x, yq, z = y0[3], y0[4], y0[5], y0[6]
+    n0, n1, n2 = y0[7], y0[8], y0[9]
+    m0, m1, m2 = y0[10], y0[11], y0[12]
+    for _ in range(nsteps):
+        a = _f(w, x, yq, z, n0, n1, n2, m0, m1, m2, prm)
+        b = _f(w + h2 * a[3], x + h2 * a[4], yq + h2 * a[5], z + h2 * a[6],
+               n0 + h2 * a[7], n1 + h2 * a[8], n2 + h2 * a[9],
+               m0 + h2 * a[10], m1 + h2 * a[11], m2 + h2 * a[12], prm)
+        c = _f(w + h2 * b[3], x + h2 * b[4], yq + h2 * b[5], z + h2 * b[6],
+               n0 + h2 * b[7], n1 + h2 * b[8], n2 + h2 * b[9],
+               m0 + h2 * b[10], m1 + h2 * b[11], m2 + h2 * b[12], prm)
+        d = _f(w + h * c[3], x + h * c[4], yq + h * c[5], z + h * c[6],
+               n0 + h * c[7], n1 + h * c[8], n2 + h * c[9],
+               m0 + h * c[10], m1 + h * c[11], m2 + h * c[12], prm)
+        p0 += h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
+        p1 += h6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
+        p2 += h6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
+        w += h6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
+        x += h6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4])
+        yq += h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5])
+        z += h6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6])
+        n0 += h6 * (a[7] + 2.0 * b[7] + 2.0 * c[7] + d[7])
+        n1 += h6 * (a[8] + 2.0 * b[8] + 2.0 * c[8] + d[8])
+        n2 += h6 * (a[9] + 2.0 * b[9] + 2.0 * c[9] + d[9])
+        m0 += h6 * (a[10] + 2.0 * b[10] + 2.0 * c[10] + d[10])
+        m1 += h6 * (a[11] + 2.0 * b[11] + 2.0 * c[11] + d[11])
+        m2 += h6 * (a[12] + 2.0 * b[12] + 2.0 * c[12] + d[12])
+    y_end[0], y_end[1], y_end[2] = p0, p1, p2
+    y_end[3], y_end[4], y_end[5], y_end[6] = w, x, yq, z
+    y_end[7], y_end[8], y_end[9] = n0, n1, n2
+    y_end[10], y_end[11], y_end[12] = m0, m1, m2
 
 
 # ----------------------------------------------------------------------------- integrators
@@ -321,66 +469,49 @@ def _transition(y0, length, nsteps, prm, y_end, Phi, c0, c1):
     inv_len = 1.0 / length
     y = y0.copy()
     W = np.zeros((N_STATE, NC))
-    # initial tangents: dq = 1/2 q (x) (0, e_j) for the body-frame rotation vector
     q = y0[3:7]
+    e = np.zeros(4)
+    t = np.empty(4)
     for j in range(3):
-        e = np.zeros(4)
+        e[:] = 0.0
         e[1 + j] = 0.5
-        t = np.empty(4)
         quat_mul(q, e, t)
         W[3:7, j] = t
         W[7 + j, 3 + j] = 1.0
         W[10 + j, 6 + j] = 1.0
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
-    K1 = np.empty((N_STATE, NC))
-    K2 = np.empty((N_STATE, NC))
-    K3 = np.empty((N_STATE, NC))
-    K4 = np.empty((N_STATE, NC))
+    k = np.empty(N_STATE)
+    acc = np.empty(N_STATE)
     yt = np.empty(N_STATE)
-    Wt = np.empty((N_STATE, NC))
-    R = np.empty((3, 3))
-    dR = np.empty((3, 3))
-    u = np.empty(3)
-    du = np.empty(3)
-    v = np.empty(3)
-    dv = np.empty(3)
+    Acc = np.zeros((N_STATE, NC))
+    Wt = W.copy()
+    h2 = 0.5 * h
+    h6 = h / 6.0
     for _ in range(nsteps):
-        _rhs_with_tangents(y, W, c0, c1, prm, inv_len, LCOL, k1, K1, R, dR, u, du, v, dv)
+        _stage(y, W, c0, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 0)
         for r in range(N_STATE):
-            yt[r] = y[r] + 0.5 * h * k1[r]
-            for c in range(c0, c1):
-                Wt[r, c] = W[r, c] + 0.5 * h * K1[r, c]
-        _rhs_with_tangents(yt, Wt, c0, c1, prm, inv_len, LCOL, k2, K2, R, dR, u, du, v, dv)
+            acc[r] = k[r]
+            yt[r] = y[r] + h2 * k[r]
+        _stage(yt, Wt, c0, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 1)
         for r in range(N_STATE):
-            yt[r] = y[r] + 0.5 * h * k2[r]
-            for c in range(c0, c1):
-                Wt[r, c] = W[r, c] + 0.5 * h * K2[r, c]
-        _rhs_with_tangents(yt, Wt, c0, c1, prm, inv_len, LCOL, k3, K3, R, dR, u, du, v, dv)
+            acc[r] += 2.0 * k[r]
+            yt[r] = y[r] + h2 * k[r]
+        _stage(yt, Wt, c0, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h, 1)
         for r in range(N_STATE):
-            yt[r] = y[r] + h * k3[r]
-            for c in range(c0, c1):
-                Wt[r, c] = W[r, c] + h * K3[r, c]
-        _rhs_with_tangents(yt, Wt, c0, c1, prm, inv_len, LCOL, k4, K4, R, dR, u, du, v, dv)
+            acc[r] += 2.0 * k[r]
+            yt[r] = y[r] + h * k[r]
+        _stage(yt, Wt, c0, c1, prm, inv_len, LCOL, k, W, W, Acc, h6, 2)
         for r in range(N_STATE):
-            y[r] += h / 6.0 * (k1[r] + 2.0 * k2[r] + 2.0 * k3[r] + k4[r])
-            for c in range(c0, c1):
-                W[r, c] += h / 6.0 * (K1[r, c] + 2.0 * K2[r, c] + 2.0 * K3[r, c] + K4[r, c])
+            y[r] += h6 * (acc[r] + k[r])
     y_end[:] = y
-    # convert to xi coordinates at the end: dtheta = 2 vec(q* (x) dq)
-    # q^-1 = conj(q) / |q|^2 (q drifts from unit length by O(h^4))
     inv = 1.0 / (y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6])
     qc = np.empty(4)
     qc[0] = y[3] * inv
     qc[1] = -y[4] * inv
     qc[2] = -y[5] * inv
     qc[3] = -y[6] * inv
-    t = np.empty(4)
     Phi[:, :] = 0.0
     for a in range(3):
-        Phi[a, a] = 1.0  # d p_end / d p_start
+        Phi[a, a] = 1.0
     for j in range(c0, c1):
         col = 3 + j if j < 9 else 12
         for a in range(3):
@@ -664,7 +795,6 @@ def robot_linearize(
     Qc = np.empty(6)
     col_z = np.zeros((N_XI, 6))
     Q = np.zeros((6, 12))
-    empty_traj = np.empty((0, N_STATE))
     pP = p_plat
     eq = res[Nz:]
     for a in range(6):
@@ -680,7 +810,7 @@ def robot_linearize(
                             3 if k == 0 else 0, 10 if dseg_dinput[i] != 0.0 else 9)
                 Phi_store[i, k] = Phi
             else:
-                yend[:] = integrate(nodes[i, k], seg_len[i], nsteps, prm[i], empty_traj)
+                _integrate_end(nodes[i, k], seg_len[i], nsteps, prm[i], yend)
                 if mode == MODE_STORED:
                     Phi[:, :] = Phi_store[i, k]
             if k < S - 1:
