@@ -27,6 +27,28 @@ _JOINT = {"spherical": K.SPHERICAL, "clamped": K.CLAMPED, "clamped_free_twist": 
 _KIND_LINEAR, _KIND_ROTARY, _KIND_FEED = K.KIND_LINEAR, K.KIND_ROTARY, K.KIND_FEED
 
 
+JACOBIAN_STEP_FRACTION = 0.4
+
+
+def jacobian_steps(steps_per_segment: int) -> int:
+    """RK4 steps per segment of the variational equations for the solver's Jacobian.
+
+    The Newton solver converges to the residual of the full ``steps_per_segment``
+    discretisation whatever Jacobian it uses; a Jacobian of a coarser integration of the
+    variational equations is a chord-method approximation. Measured on keops-delta (10 steps
+    per segment; spectral radius of J_coarse^-1 J - I, the chord contraction): 8 / 5 / 4 / 3
+    steps: 4e-4 / 4e-3 / 9e-3 / 2.5e-2 at Fz = 50 N, 1e-7 to 1e-5 unloaded; stewart-gough
+    4e-6 to 4e-4. 40 % of the steps (at least 2) costs 40 % and keeps the contraction below
+    1e-2. Sensitivities (pcmkit.analysis) always use the exact Jacobian.
+
+    Examples
+    --------
+    >>> jacobian_steps(10), jacobian_steps(40), jacobian_steps(2)
+    (4, 16, 2)
+    """
+    return min(steps_per_segment, max(2, round(JACOBIAN_STEP_FRACTION * steps_per_segment)))
+
+
 @dataclass(frozen=True)
 class _Layout:
     """Compiled, read-only arrays of a robot (see pcmkit.rod._kernels for the layouts)."""
@@ -34,6 +56,7 @@ class _Layout:
     n_rods: int
     n_segments: int
     n_steps: int
+    jac_steps: int                    # RK4 steps per segment of the solver's Jacobian
     prm: NDArray[np.float64]          # (N, 10)
     Bm: NDArray[np.float64]           # (N, 3, 3)
     nz: NDArray[np.int64]             # (N,)
@@ -114,6 +137,10 @@ class Robot:
     @property
     def input_limits(self) -> NDArray[np.float64]:
         """(n_inputs, 2) lower and upper limit of each input (m, or rad for rotary arms)."""
+        return self._input_limits.copy()
+
+    @cached_property
+    def _input_limits(self) -> NDArray[np.float64]:
         return np.array([a.limits for a in self.design.actuators], dtype=float)
 
     @property
@@ -325,7 +352,8 @@ def _compile(design: Design) -> _Layout:
               section, strain_limit, stress_limit):
         a.setflags(write=False)
     return _Layout(
-        n_rods=N, n_segments=opts.segments, n_steps=opts.steps_per_segment, prm=prm, Bm=Bm,
+        n_rods=N, n_segments=opts.segments, n_steps=opts.steps_per_segment,
+        jac_steps=jacobian_steps(opts.steps_per_segment), prm=prm, Bm=Bm,
         nz=nz, z_off=z_off, n_z=int(nz.sum()), joint=joint, reduced=reduced, attach=attach,
         attach_R=attach_R, base_q=base_q, rod_input=rod_input, rod_length=rod_length, Ls=Ls,
         kind=kind, origin=origin, direction=direction, normal=normal, arm=arm,

@@ -37,6 +37,8 @@ integrated by the same RK4 stages as its state, so Newton converges quadraticall
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,12 +60,20 @@ QUATERNION_NORM_TOL = 1e-4  # accepted |norm - 1| of a given orientation (then n
 MAX_ROTATION_STEP = 0.2  # rad of platform rotation per Newton iteration
 CHORD_CONTRACTION = 0.7  # chord steps contracting slower than this: refresh J (also when
                          # more than _kernels.CHORD_MAX_STEPS further chord steps would be needed)
-# Secant predictor (extrapolate the start along the last solve's step): off by default.
-# Measured on keops-delta warm IK along a circle (Jacobian evaluations per solve, with/without):
-# 10 N 0.25 / 0.97, but 50 N 1.92 / 1.02 (the extrapolated force split along the
-# ill-conditioned direction of nearly straight, tensioned rods is poor), unloaded about equal.
-USE_PREDICTOR = False
-PREDICTOR_COSINE = 0.98  # extrapolate along the last step only if the new one continues it
+# Polynomial predictor (see _prepare): a warm solve that continues a chain of solves along a
+# nearly straight path starts from the Lagrange extrapolation of the chain's last (up to 4)
+# states. Residual of the start on keops-delta, FK in 1 mm steps of input 1 (scaled):
+# Fz = 50 N: previous solution 7.1e-4, linear 6.4e-4, quadratic 1.8e-5, cubic 1.5e-6;
+# unloaded: 7.1e-4, 6.5e-6, 1.9e-7, 3.2e-9 (the linear secant alone, the only predictor before,
+# did not help under load: the path is strongly curved in the tension of nearly straight rods).
+USE_PREDICTOR = True
+PREDICTOR_ORDER = 3  # at most cubic extrapolation from the last 4 solves
+PREDICTOR_COSINE = 0.98  # extrapolate along the last steps only if the new one continues them
+# Under load even a Jacobian one step old does not contract (keops-delta, 50 N, 1 mm: the
+# spectral radius of J_old^-1 J - I is 0.8 and the first chord step from a good predicted start
+# raises the residual), so a solve whose chord steps failed makes the next solves start with a
+# fresh Jacobian, and tries chord steps again every FRESH_RETRY-th solve.
+FRESH_RETRY = 4
 PREDICTOR_MAX_RATIO = 2.0  # ... and is at most this many times longer
 
 
@@ -100,28 +110,87 @@ STEP_INPUT = 0.05       # m (rad inputs: STEP_ANGLE)
 STEP_ANGLE = 0.1        # rad
 STEP_POSITION = 0.05    # m
 
+# Continuation (cold starts, and warm starts further than one step away): the path is the
+# straight line from the start problem to the target (inputs or pose, and load), followed in
+# steps of at most CONTINUATION_MAX_STEP continuation steps (_distance units). Intermediate
+# points are only stepping stones: they are solved to CONTINUATION_TOL (scaled residual) and
+# CONTINUATION_STEP_TOL (scaled Newton step) in at most CONTINUATION_MAX_ITERATIONS
+# iterations; the last point to the caller's tolerances. Measured on keops-delta at Fz = 50 N
+# (cold FK, 60 reachable targets; fresh Jacobians per solve, all on the tracked branch):
+# 5 steps to 1e-9 12.5, 4 steps to 1e-4 10, 2 steps 9-10 but 7 % fail, 1 step 10.5 but 25 %
+# fail. A fresh Jacobian per step is the floor (the tensioned rods make every step strongly
+# nonlinear), so few steps of moderate size pay, big steps do not.
+CONTINUATION_MAX_STEP = 1.7
+CONTINUATION_TOL = 1e-3
+CONTINUATION_STEP_TOL = 1e-2
+CONTINUATION_MAX_ITERATIONS = 12
+CONTINUATION_GOOD_ITERATIONS = 6  # a step that needed more does not let the next one grow
+CONTINUATION_MIN_STEP = 1.0 / 1024  # of the whole path: give up below this
+# Branch check: a converged step is accepted only if the corrector moved the solved part of
+# the pose (platform position, parasitic rotation, IK inputs) by at most this much away from
+# the first-order (Euler) prediction of the step; otherwise the step is halved. Jumps to
+# another equilibrium observed on keops-delta (Fy = 10 N, one big step) moved the platform
+# 28-33 deg and 0.13 m away from the prediction; steps of 12.5 N on the tracked branch at most
+# 3 deg (Fz = 50 N) and 9 deg (with Fy = 10 N).
+BRANCH_ANGLE = STEP_ANGLE        # rad
+BRANCH_POSITION = STEP_POSITION  # m
+BRANCH_INPUT = STEP_INPUT        # m (rad inputs: BRANCH_ANGLE)
+
 
 def _distance(robot, a: _Problem, b: _Problem) -> float:
     """How many continuation steps the change from problem a to problem b needs (>= 0)."""
     Ls = robot._layout.Ls
-    d = max(np.max(np.abs(b.force - a.force)) / STEP_FORCE,
-            np.max(np.abs(b.moment - a.moment)) / (STEP_FORCE * Ls))
+    d = max(_max_abs(b.force - a.force) / STEP_FORCE,
+            _max_abs(b.moment - a.moment) / (STEP_FORCE * Ls))
     if b.inputs is not None and a.inputs is not None:
-        unit = np.array([STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units])
-        d = max(d, np.max(np.abs(b.inputs - a.inputs) / unit))
+        unit = robot.__dict__.get("_solver_input_steps")
+        if unit is None:
+            unit = robot.__dict__["_solver_input_steps"] = np.array(
+                [STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units])
+        d = max(d, _max_abs((b.inputs - a.inputs) / unit))
     if b.position is not None and a.position is not None:
-        d = max(d, np.max(np.abs(b.position - a.position)) / STEP_POSITION)
+        d = max(d, _max_abs(b.position - a.position) / STEP_POSITION)
     if b.rotation is not None and a.rotation is not None:
-        from .rotations import rotation_vector_from_matrix
-        d = max(d, np.linalg.norm(rotation_vector_from_matrix(b.rotation @ a.rotation.T))
-                / STEP_ANGLE)
-    return float(d)
+        d = max(d, _rotation_angle(b.rotation, a.rotation) / STEP_ANGLE)
+    return d
+
+
+def _max_abs(v: NDArray) -> float:
+    """Largest absolute entry of a small vector (NaN propagates; Python floats are faster
+    than a NumPy reduction at this size)."""
+    out = 0.0
+    for x in v.tolist():
+        x = abs(x)
+        if not x <= out:  # NaN as well
+            out = x
+    return out
+
+
+def _rotation_angle(Ra: NDArray, Rb: NDArray) -> float:
+    """Angle (rad) of the rotation Ra Rb^T between two rotation matrices."""
+    c = 0.5 * (float(np.vdot(Ra, Rb)) - 1.0)  # trace(Ra Rb^T) = sum of elementwise products
+    if c > 0.99:  # small angles: from the skew part, accurate where acos is not
+        M = Ra @ Rb.T
+        s = 0.5 * math.sqrt((M[2, 1] - M[1, 2]) ** 2 + (M[0, 2] - M[2, 0]) ** 2
+                            + (M[1, 0] - M[0, 1]) ** 2)
+        return math.asin(min(1.0, s))
+    return math.acos(max(-1.0, c))
 
 
 class _Workspace:
-    """Preallocated arrays of one robot's kernels."""
+    """Preallocated arrays of one robot's kernels, allocated on first use (the compiled
+    Newton loop allocates its own, so a warm solve that needs no continuation never pays)."""
 
     def __init__(self, robot) -> None:
+        self._robot = robot
+
+    def __getattr__(self, name: str):
+        if name.startswith("__") or "_robot" not in self.__dict__ or "res" in self.__dict__:
+            raise AttributeError(name)
+        self._allocate(self._robot)
+        return self.__dict__[name]
+
+    def _allocate(self, robot) -> None:
         lay = robot._layout
         N, S = lay.n_rods, lay.n_segments
         nr = lay.n_z + 6
@@ -138,6 +207,14 @@ class _Workspace:
 
 
 def _columns(robot, kind: str) -> NDArray[np.int64]:
+    """Indices of the unknown columns of the full Jacobian for a kind of solve (memoised)."""
+    cache = robot.__dict__.setdefault("_solver_columns", {})
+    if kind not in cache:
+        cache[kind] = _columns_of(robot, kind)
+    return cache[kind]
+
+
+def _columns_of(robot, kind: str) -> NDArray[np.int64]:
     lay = robot._layout
     Nz = lay.n_z
     z = np.arange(Nz)
@@ -150,7 +227,14 @@ def _columns(robot, kind: str) -> NDArray[np.int64]:
 
 
 def _column_units(robot) -> NDArray[np.float64]:
-    """SI size of one scaled unit of every column of the full Jacobian."""
+    """SI size of one scaled unit of every column of the full Jacobian (memoised)."""
+    units = robot.__dict__.get("_solver_units")
+    if units is None:
+        units = robot.__dict__["_solver_units"] = _column_units_of(robot)
+    return units
+
+
+def _column_units_of(robot) -> NDArray[np.float64]:
     lay = robot._layout
     Ls = lay.Ls
     u = np.ones(lay.n_z + 6 + robot.n_inputs)
@@ -165,7 +249,7 @@ def _column_units(robot) -> NDArray[np.float64]:
 
 
 def _evaluate(robot, st: SolverState, prob: _Problem, ws: _Workspace, jac: bool,
-              lin_Phi: NDArray | None = None, trial: bool = False):
+              lin_Phi: NDArray | None = None, trial: bool = False, exact: bool = True):
     """Set the base nodes from the inputs and evaluate the residual.
 
     jac=True: fresh linearisation (transition matrices into ``ws.Phi``, Jacobian into
@@ -192,7 +276,8 @@ def _evaluate(robot, st: SolverState, prob: _Problem, ws: _Workspace, jac: bool,
     else:
         res, dfc, tips = ws.res, ws.defects, ws.tips
     rlin = robot._kern.robot_linearize(
-        st.nodes, length / lay.n_segments, dlength / lay.n_segments, lay.n_steps, lay.prm,
+        st.nodes, length / lay.n_segments, dlength / lay.n_segments, lay.n_steps,
+        lay.n_steps if exact else lay.jac_steps, lay.prm,
         lay.rod_input, dpos, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach,
         lay.attach_R, st.position, st.rotation, force, prob.moment, lay.Ls, robot.n_inputs,
         mode, res, dfc, J, Phi, tips,
@@ -248,6 +333,20 @@ class _Linearization:
     kind: str
     Phi: NDArray
     lu: tuple
+    #: solves in a row of this chain that started with chord steps from a stored
+    #: linearisation and still needed a fresh Jacobian
+    chord_failures: int = 0
+    #: solves in a row that then started with a fresh Jacobian (see start_fresh)
+    fresh_streak: int = 0
+
+    def start_fresh(self) -> bool:
+        """Should the next solve skip the chord steps and start with a fresh Jacobian?
+
+        Yes after two solves in a row whose chord steps from the stored Jacobian did not
+        suffice (their first chord iterations were wasted), except every FRESH_RETRY-th
+        solve, which tries the chord steps again (the path may have become more linear).
+        """
+        return self.chord_failures >= 2 and self.fresh_streak < FRESH_RETRY
 
 
 def _factorise(A: NDArray):
@@ -263,63 +362,167 @@ def _parameters(robot, prob: _Problem) -> tuple[str, NDArray]:
     Ls = robot._layout.Ls
     load = np.concatenate([prob.force / STEP_FORCE, prob.moment / (STEP_FORCE * Ls)])
     if prob.kind == "forward":
-        unit = np.array([STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units])
+        unit = robot.__dict__.get("_solver_input_steps")
+        if unit is None:
+            unit = robot.__dict__["_solver_input_steps"] = np.array(
+                [STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units])
         return "forward", np.concatenate([prob.inputs / unit, load])
     parts = [prob.position / STEP_POSITION, load]
     if prob.rotation is not None:
-        from .rotations import rotation_vector_from_matrix
-        parts.append(rotation_vector_from_matrix(prob.rotation) / STEP_ANGLE)
+        parts.append(_rotation_parameter(prob.rotation) / STEP_ANGLE)
     return "inverse", np.concatenate(parts)
 
 
-def _prepare(robot, st: SolverState, prob: _Problem) -> SolverState:
-    """The start of a solve: the state with the problem's targets set, extrapolated along
-    the last solve's step when the new step continues it (secant predictor)."""
-    kind, c_new = _parameters(robot, prob)
+def _rotation_parameter(R: NDArray) -> NDArray:
+    """2 vec(q) = 2 sin(angle/2) axis of a rotation matrix: a cheap coordinate of rotations,
+    equal to the rotation vector to second order (for the predictor's path geometry)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr < -0.9:  # near a half turn: the full conversion
+        from .rotations import quaternion_from_matrix
+        return 2.0 * quaternion_from_matrix(R)[1:]
+    k = 1.0 / math.sqrt(1.0 + tr)  # 2 vec(q) = skew(R) / (2 w), w = sqrt(1 + tr) / 2
+    return np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) * k
+
+
+def _prepare(robot, st: SolverState, prob: _Problem,
+             predict: bool = True) -> tuple[SolverState, bool]:
+    """The start of a solve: the state with the problem's targets set, extrapolated from the
+    last solves of the chain when the new one continues them (polynomial predictor).
+
+    ``st.prev`` holds the chain's history: ``(kind, (cs, H, steps))`` for up to
+    PREDICTOR_ORDER + 1 earlier converged solves, oldest first, the last being ``st`` itself:
+    ``cs`` their scaled problem parameters (:func:`_parameters`), ``steps`` the steps between
+    them (:func:`_path_steps`), ``H`` their states packed as rows
+    (:func:`_pack_state`; the kernels' ``predict_state`` unpacks them). Over the longest
+    tail of that history that lies on a nearly straight line with nearly regular steps, and
+    continues to the new parameters, the state is extrapolated by Lagrange polynomials in
+    the path length (order = points - 1, at most PREDICTOR_ORDER). Returns the prepared
+    state and whether it was extrapolated.
+    """
     new = st.copy()
-    prev = st.prev
-    if (USE_PREDICTOR and prev is not None and prev[0] == kind and prev[1] is not None
-            and prev[1].shape == c_new.shape):
-        _, c_prev, c_cur, nodes_prev, pos_prev, rot_prev, inp_prev = prev
-        d_old = c_cur - c_prev
-        d_new = c_new - c_cur
-        n_old = float(d_old @ d_old)
-        if n_old > 0:
-            beta = float(d_new @ d_old) / n_old
-            cos = beta * np.sqrt(n_old) / max(np.linalg.norm(d_new), 1e-300)
-            if cos > PREDICTOR_COSINE and 0.0 < beta <= PREDICTOR_MAX_RATIO:
-                new.nodes = st.nodes + beta * (st.nodes - nodes_prev)
-                q = new.nodes[:, :, 3:7]
-                q /= np.linalg.norm(q, axis=2, keepdims=True)
-                new.position = st.position + beta * (st.position - pos_prev)
-                from .rotations import rotation_vector_from_matrix
-                dphi = rotation_vector_from_matrix(st.rotation @ rot_prev.T)
-                new.rotation = matrix_from_rotation_vector(beta * dphi) @ st.rotation
-                new.inputs = st.inputs + beta * (st.inputs - inp_prev)
-    new.prev = (kind, None, c_new, st.nodes.copy(), st.position.copy(), st.rotation.copy(),
-                st.inputs.copy())  # completed with the start's parameters by the caller
+    predicted = False
+    if not USE_PREDICTOR:
+        new.prev = None
+        _set_targets(new, prob)
+        return new, predicted
+    kind, c_new = _parameters(robot, prob)
+    hist = st.prev[1] if (st.prev is not None and st.prev[0] == kind) else None
+    if predict and hist is not None and hist[0][-1].shape == c_new.shape:
+        cs, H, steps = hist
+        w = _extrapolation_weights(cs, c_new, steps=steps)
+        if w is not None:
+            new.nodes = np.empty_like(st.nodes)
+            new.position = np.empty(3)
+            new.rotation = np.empty((3, 3))
+            new.inputs = np.empty_like(st.inputs)
+            robot._kern.predict_state(w, H, new.nodes, new.position, new.rotation, new.inputs)
+            predicted = True
+    new.prev = ("pending", kind, c_new, hist)  # completed by _remember_start
+    _set_targets(new, prob)
+    return new, predicted
+
+
+def _extrapolation_weights(cs: list, c_new: NDArray, max_ratio: float = PREDICTOR_MAX_RATIO,
+                           steps: list | None = None) -> NDArray | None:
+    """Lagrange weights extrapolating values at parameters ``cs`` (oldest first, the last
+    is the current point) to ``c_new``, over the longest tail of ``cs`` (at most
+    PREDICTOR_ORDER + 1 points) that is a nearly straight, nearly evenly stepped line
+    continued by the new step. Returns the weights of that tail (oldest first), or None if
+    not even the last step qualifies. ``steps`` may give the steps between consecutive
+    ``cs`` precomputed (see :func:`_path_steps`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> cs = [np.array([0.0]), np.array([1.0]), np.array([2.0])]
+    >>> _extrapolation_weights(cs, np.array([3.0]))  # quadratic: 3 y2 - 3 y1 + y0
+    array([ 1., -3.,  3.])
+    """
+    d_new = c_new - cs[-1]
+    l_new = math.sqrt(float(d_new @ d_new))
+    if l_new == 0.0 or len(cs) < 2:
+        return None
+    if steps is None:
+        steps = _path_steps(cs)
+    pos = [0.0]  # path positions of the tail, newest first; the target is at +l_new
+    d, ln, _ = steps[-1]
+    cos = float(d @ d_new) / (ln * l_new) if ln > 0.0 else -1.0
+    prev_l = l_new
+    for k in range(len(steps) - 1, -1, -1):
+        if len(pos) > PREDICTOR_ORDER:
+            break
+        d, ln, cos_next = steps[k]
+        if k < len(steps) - 1:
+            cos = steps[k + 1][2]  # between step k and step k + 1
+        if ln == 0.0 or cos < PREDICTOR_COSINE or not 1.0 / max_ratio <= prev_l / ln <= max_ratio:
+            break
+        pos.append(pos[-1] - ln)
+        prev_l = ln
+    if len(pos) < 2:
+        return None
+    ts = pos[::-1]  # oldest first
+    w = [1.0] * len(ts)
+    for k in range(len(ts)):
+        for j in range(len(ts)):
+            if j != k:
+                w[k] *= (l_new - ts[j]) / (ts[k] - ts[j])
+    return np.array(w)
+
+
+def _path_steps(cs: list) -> list:
+    """Steps between consecutive parameters: (c_k - c_{k-1}, its length, the cosine of its
+    angle with the step before it, -1 for the first)."""
+    out = []
+    for k in range(1, len(cs)):
+        out.append(_next_step(out[-1] if out else None, cs[k] - cs[k - 1]))
+    return out
+
+
+def _next_step(prev, d: NDArray) -> tuple:
+    ln = math.sqrt(float(d @ d))
+    cos = -1.0
+    if prev is not None and prev[1] > 0.0 and ln > 0.0:
+        cos = float(prev[0] @ d) / (prev[1] * ln)
+    return (d, ln, cos)
+
+
+def _set_targets(new: SolverState, prob: _Problem) -> None:
+    """Write the problem's targets (inputs, or position and orientation) into a state."""
     if prob.kind == "forward":
         new.inputs = np.array(prob.inputs, dtype=float)
     else:
         new.position = np.array(prob.position, dtype=float)
         if prob.rotation is not None:
             new.rotation = np.array(prob.rotation, dtype=float)
-    return new
+
+
+def _pack_state(st: SolverState) -> NDArray:
+    """A state's nodes, platform position and rotation matrix and inputs as one vector."""
+    return np.concatenate([st.nodes.ravel(), st.position, st.rotation.ravel(), st.inputs])
 
 
 def _remember_start(robot, start: SolverState, start_prob: _Problem | None,
                     result_state: SolverState) -> None:
-    """Record in a converged state where its solve started, for the next secant predictor."""
+    """Append a converged solve to its chain's history (see :func:`_prepare`)."""
     pending = result_state.prev
-    if start_prob is None or pending is None:
-        result_state.prev = None
+    result_state.prev = None
+    if pending is None or pending[0] != "pending":
         return
-    kind, c_start = _parameters(robot, start_prob)
-    if kind != pending[0]:
-        result_state.prev = None
-        return
-    result_state.prev = (kind, c_start, pending[2], pending[3], pending[4], pending[5],
-                         pending[6])
+    _, kind, c_new, hist = pending
+    if hist is None:
+        cs, rows, steps = [], [], []
+        if start_prob is not None:
+            k0, c_start = _parameters(robot, start_prob)
+            if k0 == kind and c_start.shape == c_new.shape:
+                cs, rows = [c_start], [_pack_state(start)]
+    else:
+        cs, rows, steps = list(hist[0]), list(hist[1]), list(hist[2])
+    keep = PREDICTOR_ORDER
+    if cs:
+        steps = steps[-(keep - 1):] + [_next_step(steps[-1] if steps else None, c_new - cs[-1])]
+    cs = cs[-keep:] + [c_new]
+    rows = rows[-keep:] + [_pack_state(result_state)]
+    result_state.prev = (kind, (cs, np.array(rows), steps))
 
 
 _STATUS = {
@@ -339,8 +542,28 @@ def _newton(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: float,
     """Newton with exact Jacobians and chord steps; the whole loop runs in compiled code
     (:func:`pcmkit.rod._kernels.newton_solve`) unless the robot uses the reference backend,
     which runs the same algorithm in Python (:func:`_newton_py`)."""
-    res = (_newton_py if robot.backend != "numba" else _newton_compiled)(
-        robot, st, prob, ws, tol, step_tol, max_iterations)
+    backend = _newton_py if robot.backend != "numba" else _newton_compiled
+    prepared, predicted = _prepare(robot, st, prob)
+    lin0 = _usable(prepared.lin, prob.kind)
+    fresh_start = lin0 is not None and lin0.start_fresh()
+    res = backend(robot, prepared, prob, ws, tol, step_tol, max_iterations, fresh_start)
+    if not res.converged and predicted:
+        # the extrapolated start failed: start again from the previous solution
+        prepared, _ = _prepare(robot, st, prob, predict=False)
+        lin0 = _usable(prepared.lin, prob.kind)
+        fresh_start = lin0 is not None and lin0.start_fresh()
+        res = backend(robot, prepared, prob, ws, tol, step_tol, max_iterations, fresh_start)
+    lin = res.state.lin
+    if lin is not None and lin0 is not None:
+        if fresh_start:
+            counts = (lin0.chord_failures, lin0.fresh_streak + 1)
+        elif res.jacobian_evaluations > 0:
+            counts = (lin0.chord_failures + 1, 0)
+        else:
+            counts = (0, 0)
+        if counts != (lin.chord_failures, lin.fresh_streak):
+            res.state.lin = dataclasses.replace(lin, chord_failures=counts[0],
+                                                fresh_streak=counts[1])
     if res.converged:
         _remember_start(robot, st, start_prob, res.state)
     else:
@@ -348,13 +571,18 @@ def _newton(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: float,
     return res
 
 
+def _usable(lin, kind: str):
+    """The linearisation if it is one of this kind of solve, else None."""
+    return lin if (lin is not None and lin.kind == kind) else None
+
+
 def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: float,
-                     step_tol: float, max_iterations: int) -> _NewtonResult:
+                     step_tol: float, max_iterations: int,
+                     fresh_start: bool = False) -> _NewtonResult:
     """The compiled Newton loop (see _newton)."""
     lay = robot._layout
     cols = _columns(robot, prob.kind)
     units = _column_units(robot)[cols]
-    st = _prepare(robot, st, prob)
     nc = cols.shape[0]
     lin = st.lin if (st.lin is not None and st.lin.kind == prob.kind) else None
     if lin is None:
@@ -366,19 +594,25 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
         Phi = lin.Phi.copy()
         LU = lin.lu[0].copy()
         piv = np.asarray(lin.lu[1], dtype=np.int64).copy()
-        valid = np.ones(1, dtype=np.int64)
+        valid = np.zeros(1, dtype=np.int64) if fresh_start else np.ones(1, dtype=np.int64)
     info = np.zeros(4)
     tips = np.zeros((lay.n_rods, 13))
     K.newton_solve(
         st.nodes, st.position, st.rotation, st.inputs, 0 if prob.kind == "forward" else 1,
         cols, units, lay.kind, lay.rod_input, lay.origin, lay.direction, lay.normal, lay.arm,
-        lay.rod_length, lay.base_q, lay.n_steps, lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint,
-        lay.reduced, lay.attach, lay.attach_R, prob.force + lay.gravity_force, prob.moment,
+        lay.rod_length, lay.base_q, lay.n_steps, lay.jac_steps, lay.prm, lay.Bm, lay.nz,
+        lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
+        prob.force + lay.gravity_force, prob.moment,
         lay.Ls, tol, step_tol, max_iterations, CHORD_CONTRACTION, MAX_ROTATION_STEP, Phi, LU,
         piv, valid, info, tips,
     )
     code, its, njev, norm = int(info[0]), int(info[1]), int(info[2]), float(info[3])
-    st.lin = _Linearization(prob.kind, Phi, (LU, piv)) if valid[0] else None
+    if not valid[0]:
+        st.lin = None
+    elif njev > 0:
+        st.lin = _Linearization(prob.kind, Phi, (LU, piv))
+    else:
+        st.lin = lin
     status, msg = _STATUS[code]
     return _NewtonResult(st, code == K.ST_CONVERGED, status,
                          msg.format(max_it=max_iterations, r=norm), its, norm, njev,
@@ -386,7 +620,7 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
 
 
 def _newton_py(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: float,
-               step_tol: float, max_iterations: int) -> _NewtonResult:
+               step_tol: float, max_iterations: int, fresh_start: bool = False) -> _NewtonResult:
     """Newton with exact Jacobians and chord steps (Python loop; reference backend).
 
     Each iteration solves with the last factorised Jacobian (possibly from the previous
@@ -400,9 +634,8 @@ def _newton_py(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: floa
     cols = _columns(robot, prob.kind)
     units = _column_units(robot)[cols]
     full = np.zeros(lay.n_z + 6 + robot.n_inputs)
-    st = _prepare(robot, st, prob)
     lin = st.lin if (st.lin is not None and st.lin.kind == prob.kind) else None
-    need_fresh = lin is None
+    need_fresh = lin is None or fresh_start
     it = 0
     njev = 0
     prev_step = np.inf
@@ -411,7 +644,7 @@ def _newton_py(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: floa
     while True:
         fresh = need_fresh
         if fresh:
-            ev = _evaluate(robot, st, prob, ws, jac=True)
+            ev = _evaluate(robot, st, prob, ws, jac=True, exact=False)
             if ev is not None:
                 njev += 1
                 lu = _factorise(ws.J[:, cols] * units)
@@ -497,7 +730,7 @@ def _vec3(name: str, v: ArrayLike | None) -> NDArray[np.float64]:
 def _rotation_arg(orientation: ArrayLike) -> NDArray[np.float64]:
     a = np.asarray(orientation, dtype=float)
     if a.shape == (4,):
-        nq = np.linalg.norm(a)
+        nq = math.sqrt(float(a @ a))
         # hand-typed quaternions (0.7071, 0.7071, 0, 0) are unit to ~1e-5: accept 1e-4
         if not np.isfinite(nq) or abs(nq - 1.0) > QUATERNION_NORM_TOL:
             raise ValueError(f"orientation quaternion must be unit to {QUATERNION_NORM_TOL:g} "
@@ -511,7 +744,9 @@ def _rotation_arg(orientation: ArrayLike) -> NDArray[np.float64]:
 
 
 def _limit_violation(robot, inputs: NDArray) -> str | None:
-    lim = robot.input_limits
+    lim = robot._input_limits
+    if np.all((inputs >= lim[:, 0] - 1e-12) & (inputs <= lim[:, 1] + 1e-12)):
+        return None
     for j, (x, (lo, hi)) in enumerate(zip(inputs, lim, strict=True)):
         if not lo - 1e-12 <= x <= hi + 1e-12:
             unit = robot.input_units[j]
@@ -578,7 +813,8 @@ def solve(robot, kind: str, inputs=None, position=None, orientation=None, force=
         if not home.converged:
             return _failed(robot, prob, "continuation_failed",
                            f"the home pose did not converge: {home.message}", None)
-        start_state, start_prob = home.state, _problem_of(home, prob.kind, robot)
+        start_prob = _problem_of(home, prob.kind, robot)
+        start_state = _home_state(robot, home, start_prob)
     if res is None or not res.converged:
         res, its = _continuation(robot, start_state, start_prob, prob, ws, tol, step_tol,
                                  max_iterations, max_continuation_steps)
@@ -600,41 +836,161 @@ def _problem_of(sol: Solution, kind: str, robot) -> _Problem:
 
 def _continuation(robot, state: SolverState, start: _Problem, target: _Problem, ws,
                   tol, step_tol, max_iterations, max_steps):
-    """Follow the straight path from ``start`` to ``target`` in adaptive, bounded steps."""
-    dt_max = 1.0 / max(1.0, np.ceil(_distance(robot, start, target) - 1e-9))
+    """Follow the straight path from ``start`` to ``target`` in adaptive, bounded steps.
+
+    The path is ``target.interpolate(start, t)``, t from 0 to 1 (inputs or pose, and load,
+    all linear in t). It starts with equal steps of at most CONTINUATION_MAX_STEP
+    continuation steps (:func:`_distance`). A step is accepted when Newton converges (to the
+    loose CONTINUATION_TOL at intermediate points, to ``tol`` at t = 1) and the result is on
+    the branch the step started from (:func:`_on_branch`); otherwise it is halved and
+    retried from the last accepted point. After an accepted step that converged in at most
+    CONTINUATION_GOOD_ITERATIONS iterations the step grows again (doubles, up to the first
+    one). The sequence of steps depends only on ``state``, ``start`` and ``target``, so a
+    cold start (from the memoised home solution) is deterministic.
+
+    Returns (result, Newton iterations of all steps, rejected ones included); the result's
+    ``jacobian_evaluations`` counts all steps too.
+    """
+    n_first = max(1.0, np.ceil(_distance(robot, start, target) / CONTINUATION_MAX_STEP - 1e-9))
+    dt_max = 1.0 / n_first
     t, dt = 0.0, dt_max
     state_prob = start
     total = 0
     jev = 0
     last = None
+    reason = ""
     steps = 0
     while t < 1.0:
         steps += 1
         if steps > max_steps:
+            reason = f"more than {max_steps} steps"
             break
-        t1 = min(1.0, t + dt)
+        t1 = 1.0 if t + dt > 1.0 - 1e-12 else t + dt
+        final = t1 == 1.0
         prob = target.interpolate(start, t1)
-        r = _newton(robot, state, prob, ws, tol, step_tol, min(max_iterations, 25)
-                    if t1 < 1.0 else max_iterations, state_prob)
+        predicted, njac = _predict(robot, state, state_prob, prob, ws)
+        jev += njac
+        r = _newton(robot, predicted, prob, ws, tol if final else CONTINUATION_TOL,
+                    step_tol if final else CONTINUATION_STEP_TOL,
+                    max_iterations if final else min(max_iterations,
+                                                      CONTINUATION_MAX_ITERATIONS))
         total += r.iterations
         jev += r.jacobian_evaluations
-        last = r
-        if r.converged:
+        accepted = r.converged and _on_branch(robot, predicted, r.state, prob.kind)
+        if accepted:
+            last = r
             state, t, state_prob = r.state, t1, prob
-            dt = min(2.0 * dt, dt_max)
+            if r.iterations <= CONTINUATION_GOOD_ITERATIONS:
+                dt = min(2.0 * dt, dt_max)
         else:
+            reason = (r.message if not r.converged else
+                      "the step left the branch it started from")
             dt *= 0.5
-            if dt < 1.0 / 1024:
+            if dt < CONTINUATION_MIN_STEP:
                 break
-    if last is not None and last.converged and t >= 1.0:
+    if last is not None and t >= 1.0:
         last.jacobian_evaluations = jev
         return last, total
-    msg = f"continuation stopped at {t:.3g} of the way from the start"
-    if last is not None:
-        msg += f" ({last.message})"
-    st = last.state if last is not None else state
-    return _NewtonResult(st, False, "continuation_failed", msg, total,
+    msg = f"continuation stopped at {t:.3g} of the way from the start ({reason})"
+    return _NewtonResult(state, False, "continuation_failed", msg, total,
                          last.residual_norm if last else np.inf, jev), total
+
+
+def _home_state(robot, home: Solution, prob: _Problem) -> SolverState:
+    """The home solution's state with a linearisation for solves of ``prob.kind`` (memoised
+    per robot and kind), so that a cold start's first step needs no fresh Jacobian for the
+    prediction: the home of a pose-principal robot is solved by IK, its cold FK needs the FK
+    one."""
+    if home.state.lin is not None and home.state.lin.kind == prob.kind:
+        return home.state
+    cache = robot.__dict__.setdefault("_cold_start_states", {})
+    key = (robot._layout.key, prob.kind)
+    if key not in cache:
+        state = _linearized(robot, home.state, prob, _Workspace(robot))
+        cache[key] = home.state if state is None else state
+    return cache[key]
+
+
+def _linearized(robot, state: SolverState, prob: _Problem, ws) -> SolverState | None:
+    """A copy of ``state`` (an equilibrium of ``prob``) with a fresh linearisation for solves
+    of ``prob.kind``; None if the Jacobian is singular or the state not finite."""
+    ev = _evaluate(robot, state.copy(), prob, ws, jac=True)
+    if ev is None:
+        return None
+    cols = _columns(robot, prob.kind)
+    lu = _factorise(ws.J[:, cols] * _column_units(robot)[cols])
+    if lu is None:
+        return None
+    new = state.copy()
+    new.lin = _Linearization(prob.kind, ws.Phi.copy(), lu)
+    return new
+
+
+def _predict(robot, state: SolverState, state_prob: _Problem, prob: _Problem, ws):
+    """Euler predictor of one continuation step: the start of the step's Newton solve.
+
+    The chord step from ``state`` (an equilibrium of ``state_prob``) towards ``prob`` with
+    the state's stored linearisation (one residual evaluation; it is the tangent of the
+    branch to first order), applied like a Newton step (interior nodes through the linearised
+    segment maps; platform rotation at most MAX_ROTATION_STEP). Without a stored
+    linearisation of this kind (a cold FK from a home pose solved by IK, say) a fresh one is
+    computed at ``state`` first.
+
+    Returns (start state, fresh Jacobians computed). The start is ``state`` itself (with the
+    new targets set by Newton) when no prediction could be formed.
+    """
+    njac = 0
+    cols = _columns(robot, prob.kind)
+    units = _column_units(robot)[cols]
+    if state.lin is None or state.lin.kind != prob.kind:
+        njac = 1
+        fresh = _linearized(robot, state, state_prob, ws)
+        if fresh is None:
+            return state, njac
+        state = fresh
+    lin = state.lin
+    trial = state.copy()
+    _set_targets(trial, prob)
+    ev = _evaluate(robot, trial, prob, ws, jac=False, lin_Phi=lin.Phi)
+    if ev is None or not np.isfinite(ev[2]):
+        return state, njac
+    ds = scipy.linalg.lu_solve(lin.lu, -ev[0], check_finite=False)
+    if not np.all(np.isfinite(ds)):
+        return state, njac
+    Nz = robot._layout.n_z
+    full = np.zeros(Nz + 6 + robot.n_inputs)
+    full[cols] = ds * units
+    rot = float(np.linalg.norm(full[Nz + 3:Nz + 6]))
+    alpha = min(1.0, MAX_ROTATION_STEP / rot) if rot > 0 else 1.0
+    predicted = _apply(robot, trial, full, alpha, prob.kind, ws, ev[3], ev[4], lin.Phi)
+    predicted.prev = None  # not an equilibrium: no history for the polynomial predictor
+    return predicted, njac
+
+
+def _on_branch(robot, predicted: SolverState, b: SolverState, kind: str) -> bool:
+    """Did a continuation step stay on the branch it started from?
+
+    True if the corrector (Newton from the Euler prediction ``predicted``, see
+    :func:`_predict`, to the equilibrium ``b``) moved the solved part of the pose (FK:
+    platform position and rotation; IK: the rotation of position-principal robots, and the
+    inputs) by at most BRANCH_POSITION, BRANCH_ANGLE and BRANCH_INPUT. A step that lands on
+    another equilibrium moves far beyond its prediction.
+    """
+    from .rotations import rotation_vector_from_matrix
+
+    if kind == "forward":
+        if np.max(np.abs(b.position - predicted.position)) > BRANCH_POSITION:
+            return False
+    if kind == "forward" or robot.design.principal == "position":
+        dphi = rotation_vector_from_matrix(b.rotation @ predicted.rotation.T)
+        if np.linalg.norm(dphi) > BRANCH_ANGLE:
+            return False
+    if kind == "inverse":
+        unit = np.array([BRANCH_ANGLE if u == "rad" else BRANCH_INPUT
+                         for u in robot.input_units])
+        if np.max(np.abs(b.inputs - predicted.inputs) / unit) > 1.0:
+            return False
+    return True
 
 
 # ----------------------------------------------------------------------------- home and guess

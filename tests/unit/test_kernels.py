@@ -181,3 +181,31 @@ def test_rod_shapes_match_reference():
         out.append((Y, strain, curv))
     for a, b in zip(*out, strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-13)
+
+
+def test_predict_state_matches_reference():
+    """The compiled state extrapolation (weighted packed states, normalised quaternions,
+    orthogonalised rotation) against its NumPy twin, and its result is a valid state."""
+    N, S, n_in = 3, 4, 3
+    rows = []
+    for _ in range(4):
+        nodes = np.stack([[_random_state() for _ in range(S)] for _ in range(N)])
+        R = pcmkit.rotations.matrix_from_rotation_vector(RNG.normal(size=3) * 0.01 + 0.3)
+        rows.append(np.concatenate([nodes.ravel(), RNG.normal(size=3), R.ravel(),
+                                    RNG.normal(size=n_in)]))
+    H = np.array(rows)
+    w = np.array([1.0, -3.0, 3.0])  # quadratic extrapolation of the last three rows
+    out_k = [np.empty((N, S, 13)), np.empty(3), np.empty((3, 3)), np.empty(n_in)]
+    out_r = [np.empty((N, S, 13)), np.empty(3), np.empty((3, 3)), np.empty(n_in)]
+    K.predict_state(w, H, *out_k)
+    REF.predict_state(w, H, *out_r)
+    for a, b in zip(out_k, out_r, strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14)
+    nodes, pos, R, inputs = out_k
+    np.testing.assert_allclose(np.linalg.norm(nodes[:, :, 3:7], axis=2), 1.0, rtol=1e-14)
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-13)
+    v = w @ H[1:]
+    np.testing.assert_allclose(pos, v[N * S * 13:N * S * 13 + 3], rtol=1e-14)
+    np.testing.assert_allclose(inputs, v[-n_in:], rtol=1e-14)
+    np.testing.assert_allclose(nodes[:, :, 7:13], v[:N * S * 13].reshape(N, S, 13)[:, :, 7:13],
+                               rtol=1e-14)

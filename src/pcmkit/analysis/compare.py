@@ -372,7 +372,12 @@ def default_mount(robot: Robot | None) -> NDArray[np.float64]:
     y = np.cross(z, x)
     q = quaternion_from_matrix(np.column_stack([x, y, z]))
     q[np.abs(q) < 1e-12] = 0.0
-    return q / np.linalg.norm(q) + 0.0
+    q = q / np.linalg.norm(q) + 0.0
+    # q and -q are the same rotation: make the first non-zero component positive, so that a
+    # half turn (w = 0) does not flip sign with the last bits of the home solution
+    if q[np.flatnonzero(q)[0]] < 0:
+        q = -q + 0.0
+    return q
 
 
 def _to_enu_sensor(q: NDArray, frame: str) -> NDArray:

@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 from ..solution import Solution
 from ..solve import _column_units, _columns, _evaluate, _Problem, _Workspace
 
-__all__ = ["SingularityMeasures", "Sensitivities", "sensitivities", "singularity_measures"]
+__all__ = ["SingularityMeasures", "Sensitivities", "sensitivities", "singularity_measures",
+           "singularity_and_linearization"]
 
 
 @dataclass(frozen=True)
@@ -121,8 +122,9 @@ class Sensitivities:
         return out
 
 
-def _full_jacobian(robot, sol: Solution):
-    """The full Jacobian [z, p_P, phi_P, inputs] at the solution and its column units."""
+def _full_jacobian(robot, sol: Solution, with_phi: bool = False):
+    """The full Jacobian [z, p_P, phi_P, inputs] at the solution and its column units
+    (with ``with_phi`` also the segment transition matrices of the same evaluation)."""
     if not sol.converged or sol.state is None:
         raise ValueError(f"sensitivities need a converged solution (status {sol.status!r}: "
                          f"{sol.message})")
@@ -135,6 +137,8 @@ def _full_jacobian(robot, sol: Solution):
     ev = _evaluate(robot, sol.state.copy(), prob, ws, jac=True)
     if ev is None:  # pragma: no cover - a converged state always has positive rod lengths
         raise ValueError("the solution's rod lengths are not positive")
+    if with_phi:
+        return ws.J.copy(), _column_units(robot), ws.Phi.copy()
     return ws.J.copy(), _column_units(robot)
 
 
@@ -205,6 +209,94 @@ def sensitivities(robot, sol: Solution) -> Sensitivities:
     return Sensitivities(J_T=J_T, J_w=J_w, dquaternion_dinputs=dq, dinputs_dpose=din_dpose,
                          dparasitic_dposition=dpar, compliance=compliance, stiffness=stiffness,
                          _jacobians=(A, Ai, sol.kind))
+
+
+def _lu_det_sign(lu: NDArray, piv: NDArray) -> int:
+    """Sign of det(A) from its LAPACK LU factorisation (0 if a pivot is zero)."""
+    d = np.diag(lu)
+    if np.any(d == 0):
+        return 0
+    neg = int(np.count_nonzero(d < 0)) + int(np.count_nonzero(piv != np.arange(len(piv))))
+    return -1 if neg % 2 else 1
+
+
+def _sv_measures(A: NDArray) -> tuple[float, float]:
+    """(smallest singular value, condition number) of A, as in _measures."""
+    sv = np.linalg.svd(A, compute_uv=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+    return float(sv[-1]), cond
+
+
+def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeasures, Any]:
+    """The singularity measures of a converged IK solution, and the solver linearisation
+    they come from.
+
+    The measures are those of :func:`sensitivities` (``sensitivities(robot, sol).singularity``,
+    equal to rounding), computed without the compliance and the other sensitivities. The
+    second item is the exact Jacobian at the solution, factorised over the IK solver's
+    columns, with its segment transition matrices (a ``pcmkit.solve._Linearization``):
+    attach it to the solution's state (``state.lin``) and a warm start from the solution
+    takes its first chord steps with a Jacobian exact at the solution instead of the one its
+    own solve last factorised. None if that Jacobian is numerically singular.
+
+    Parameters
+    ----------
+    robot : pcmkit.Robot
+    sol : pcmkit.Solution
+        A converged IK solution of ``robot``.
+
+    Returns
+    -------
+    (SingularityMeasures, _Linearization or None)
+
+    Examples
+    --------
+    >>> import numpy as np, pcmkit
+    >>> from pcmkit.analysis.jacobian import sensitivities, singularity_and_linearization
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> ik = robot.inverse([0.01, 0.0, 0.46])
+    >>> meas, lin = singularity_and_linearization(robot, ik)
+    >>> ref = sensitivities(robot, ik).singularity
+    >>> meas.ik_det_sign == ref.ik_det_sign, lin.kind
+    (True, 'inverse')
+    >>> bool(np.allclose(meas.JT_singular_values, ref.JT_singular_values, rtol=1e-9))
+    True
+    """
+    from ..rod import _kernels as K
+    from ..solve import _Linearization
+
+    if sol.kind != "inverse":
+        raise ValueError(f"an IK solution is needed, got a {sol.kind!r} one")
+    J, units, Phi = _full_jacobian(robot, sol, with_phi=True)
+    Nz, n = robot._layout.n_z, robot.n_inputs
+    cols = _columns(robot, "forward")
+    A = J[:, cols] * units[cols]
+    icol = _columns(robot, "inverse")
+    Ai = J[:, icol] * units[icol]
+    # J_T: the position rows of -A^-1 dg/d(inputs), as in sensitivities (without the wrench)
+    J_T = -np.linalg.solve(A, J[:, Nz + 6:])[Nz:Nz + 3, :n] * units[cols][Nz:Nz + 3, None]
+    # the IK Jacobian factorised by the solver's own compiled LU (what its Newton loop would
+    # store); numpy for the rest, as sensitivities (scipy's LAPACK brings a second
+    # multi-threaded OpenBLAS whose idle threads slowed the compiled solver down)
+    lu_ik = np.array(Ai, dtype=float, order="C")
+    piv_ik = np.zeros(len(lu_ik), dtype=np.int64)
+    regular = bool(K.lu_factor(lu_ik, piv_ik))
+    fk = (int(np.linalg.slogdet(A)[0]), *_sv_measures(A))
+    ik = ((_lu_det_sign(lu_ik, piv_ik) if regular else int(np.linalg.slogdet(Ai)[0])),
+          *_sv_measures(Ai))
+    if ik[0] == 0:
+        raise np.linalg.LinAlgError("Singular matrix")  # as sensitivities' solve raises
+    svT = np.linalg.svd(J_T, compute_uv=False)
+    meas = SingularityMeasures(
+        det_sign=ik[0], min_singular_value=ik[1], condition_number=ik[2],
+        fk_det_sign=fk[0], fk_min_singular_value=fk[1], fk_condition_number=fk[2],
+        ik_det_sign=ik[0], ik_min_singular_value=ik[1], ik_condition_number=ik[2],
+        JT_singular_values=svT,
+        JT_condition_number=float(svT[0] / svT[-1]) if svT[-1] > 0 else float("inf"),
+    )
+    if not regular:  # the compiled solver would not accept it either
+        return meas, None
+    return meas, _Linearization("inverse", Phi, (lu_ik, piv_ik))
 
 
 def _omega_quat(w: NDArray, e: NDArray) -> NDArray:

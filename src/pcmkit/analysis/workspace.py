@@ -100,6 +100,11 @@ LIMITS: tuple[str, ...] = ("actuator_range", "joint_tilt", "strain_limit")
 # wavefront neighbour order (fixed: the result does not depend on anything else)
 _NEIGHBOURS: tuple[tuple[int, int], ...] = ((1, 0), (0, 1), (-1, 0), (0, -1))
 
+# The per-point path as it was before the linearisation hand-over (sensitivities() for the
+# singularity measures, the rod states for the strains, warm starts with the linearisation
+# the parent's own solve last factorised). Only for the benchmark's same-run comparison.
+_REFERENCE_PATH = False
+
 
 # ---------------------------------------------------------------------------------------------
 # parameters
@@ -266,6 +271,8 @@ class _Point:
     parent: tuple[int, int] = (0, 0)
     seconds: float = 0.0
     values: dict[str, Any] | None = None
+    jacobians: int = 0  # fresh Jacobian evaluations (solver + singularity measures)
+    solve_seconds: float = 0.0  # of ``seconds``: the IK solve (the rest: measures, checks)
 
 
 def _limits_reason(robot, sol, limits: tuple[str, ...]) -> str | None:
@@ -282,16 +289,27 @@ def _limits_reason(robot, sol, limits: tuple[str, ...]) -> str | None:
     return None
 
 
-def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions) -> tuple[str, dict]:
-    """Stop reason and stored values of a solved point."""
-    from .jacobian import sensitivities
+def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions
+            ) -> tuple[str, dict, Any]:
+    """Stop reason and stored values of a solved point, and the exact linearisation there.
+
+    The values are those of :func:`pcmkit.analysis.sensitivities` at the converged point;
+    the third item is the IK solver Jacobian evaluated at the point (factorised, with its
+    transition matrices) for the warm starts of the point's neighbours (None if the point
+    did not converge or that Jacobian is singular).
+    """
+    from .jacobian import sensitivities, singularity_and_linearization
 
     if not sol.converged:
-        return "not_converged", {}
+        return "not_converged", {}, None
+    lin = None
     try:
-        sing = sensitivities(robot, sol).singularity
+        if _REFERENCE_PATH or sol.kind != "inverse":
+            sing = sensitivities(robot, sol).singularity
+        else:
+            sing, lin = singularity_and_linearization(robot, sol)
     except (ValueError, np.linalg.LinAlgError):
-        return "singular_condition", {}
+        return "singular_condition", {}, None
     sv = np.full(3, np.nan)
     sv[:len(sing.JT_singular_values)] = sing.JT_singular_values[:3]
     values = {
@@ -305,18 +323,53 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions) -> tuple[
         "ik_min_singular_value": float(sing.ik_min_singular_value),
         "fk_condition_number": float(sing.fk_condition_number),
         "ik_det_sign": int(sing.ik_det_sign),
-        "max_strain": np.array(sol.max_strain, dtype=float),
+        "max_strain": _max_strain(robot, sol, opts.limits),
         "joint_tilt": np.array(sol.joint_tilt, dtype=float),
     }
     pv = parent.values if parent is not None else None
     if pv is not None and values["ik_det_sign"] != pv["ik_det_sign"]:
-        return "singular_det", values
+        return "singular_det", values, lin
     if not values["ik_condition_number"] <= opts.max_condition:
-        return "singular_condition", values
+        return "singular_condition", values, lin
     if pv is not None and np.nanmin(sv) < opts.jt_drop_ratio * np.nanmin(pv["JT_singular_values"]):
-        return "singular_jt", values
+        return "singular_jt", values, lin
     reason = _limits_reason(robot, sol, opts.limits)
-    return reason or "reachable", values
+    return reason or "reachable", values, lin
+
+
+def _max_strain(robot, sol, limits: tuple[str, ...]) -> NDArray[np.float64]:
+    """``sol.max_strain``: from the rod states when the strain (and stress) limit is checked
+    (they are computed for it anyway), else from the kernel's strains alone (no stresses)."""
+    if _REFERENCE_PATH or "strain_limit" in limits:
+        return np.array(sol.max_strain, dtype=float)
+    lay = robot._layout
+    st = sol.state
+    _, _, length, _ = robot.base_frames(st.inputs)
+    kp = lay.n_segments * lay.n_steps + 1
+    N = lay.n_rods
+    Y = np.empty((N, kp, 13))
+    strain = np.empty((N, kp))
+    curv = np.empty((N, kp, 3))
+    robot._kern.rod_shapes(st.nodes, length / lay.n_segments, lay.n_steps, lay.prm,
+                           lay.outer_radius, Y, strain, curv)
+    return strain.max(axis=1)
+
+
+def _with_linearization(sol, lin):
+    """``sol`` as the warm start of its neighbours: its stored linearisation replaced by
+    ``lin`` (exact at ``sol``; kept as it is if None), without the solver's history."""
+    from dataclasses import replace
+
+    if _REFERENCE_PATH or sol.state is None:
+        return sol
+    state = sol.state.copy()
+    if lin is not None:
+        state.lin = lin
+    # no extrapolated start from the solver's history: each point is one Newton solve from
+    # its parent (measured: a predictor with a fallback solve costs more here than it
+    # saves, the failing points pay twice)
+    state.prev = None
+    return replace(sol, state=state)
 
 
 def _orientation(robot, opts: WavefrontOptions):
@@ -386,8 +439,10 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
     dict of numpy arrays
         One row per visited point, in visiting order: ``i, j`` (grid indices, x = i step,
         y = j step), ``stop_reason``, ``solver_status``, ``iterations``, ``parent_di,
-        parent_dj`` (offset of the parent, 0 for the centre), ``seconds`` (solve time), and
-        the solution values (NaN where the IK did not converge).
+        parent_dj`` (offset of the parent, 0 for the centre), ``seconds`` (time spent on
+        the point), ``solve_seconds`` (of which the IK solve), ``jacobians`` (fresh
+        Jacobian evaluations: the solver's plus one for the singularity measures), and the
+        solution values (NaN where the IK did not converge).
 
     Examples
     --------
@@ -408,6 +463,14 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
     front: dict[tuple[int, int], Any] = {}   # accepted points whose neighbours are pending
     queue: deque[tuple[int, int]] = deque()
 
+    def warm(x: float, y: float, guess):
+        kw: dict[str, Any] = {"force": force, "moment": moment, "enforce_limits": False,
+                              "guess": guess, "max_iterations": opts.max_iterations,
+                              "max_continuation_steps": 0}
+        if orientation is not None:
+            kw["orientation"] = orientation
+        return robot.inverse([x, y, z], **kw)
+
     def visit(i: int, j: int, parent: _Point | None, guess) -> bool:
         x, y = i * h, j * h
         if x * x + y * y > radius * radius * (1 + 1e-12):
@@ -420,19 +483,16 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
         if guess is None:
             sol = _cold_solve(robot, [x, y, z], load, orientation)
         else:
-            kw: dict[str, Any] = {"force": force, "moment": moment, "enforce_limits": False,
-                                  "guess": guess, "max_iterations": opts.max_iterations,
-                                  "max_continuation_steps": 0}
-            if orientation is not None:
-                kw["orientation"] = orientation
-            sol = robot.inverse([x, y, z], **kw)
-        reason, values = _assess(robot, sol, parent, opts)
+            sol = warm(x, y, guess)
+        t1 = time.perf_counter()
+        reason, values, lin = _assess(robot, sol, parent, opts)
         pt = _Point(i, j, _CODE[reason], _STATUS.get(sol.status, _STATUS["other"]),
                     int(sol.iterations),
                     (0, 0) if parent is None else (parent.i - i, parent.j - j),
-                    time.perf_counter() - t0, values or None)
+                    time.perf_counter() - t0, values or None,
+                    int(sol.jacobian_evaluations) + (1 if values else 0), t1 - t0)
         if reason == "reachable":
-            front[(i, j)] = sol
+            front[(i, j)] = _with_linearization(sol, lin)
             queue.append((i, j))
         elif parent is None:  # a failed seed: kept aside, the wavefront may still reach it
             failed_seeds.append(pt)
@@ -471,6 +531,8 @@ def _pack(robot, points: Sequence[_Point]) -> dict[str, NDArray]:
         "parent_di": np.array([p.parent[0] for p in points], dtype=np.int8),
         "parent_dj": np.array([p.parent[1] for p in points], dtype=np.int8),
         "seconds": np.array([p.seconds for p in points], dtype=float),
+        "jacobians": np.array([p.jacobians for p in points], dtype=np.int16),
+        "solve_seconds": np.array([p.solve_seconds for p in points], dtype=float),
     }
     for name, shape in _value_shapes(m, nrod).items():
         dtype = np.int8 if name == "ik_det_sign" else float
@@ -541,20 +603,20 @@ def axis_range(robot, step: float, loads: Iterable[LoadCase] = (LoadCase("no_loa
         if orientation is not None:
             kw["orientation"] = orientation
         centre = _cold_solve(robot, [0.0, 0.0, z0], load, orientation)
-        reason, centre_values = _assess(robot, centre, None, opts)
+        reason, centre_values, lin = _assess(robot, centre, None, opts)
         if reason != "reachable":
             continue
         ks.append(0)
         for sign in (1, -1):
-            prev, pv = centre, _Point(0, 0, 0, values=centre_values)
+            prev, pv = _with_linearization(centre, lin), _Point(0, 0, 0, values=centre_values)
             for k in range(1, max_planes + 1):
                 sol = robot.inverse([0.0, 0.0, z0 + sign * k * step], guess=prev,
                                     max_iterations=opts.max_iterations, **kw)
-                reason, values = _assess(robot, sol, pv, opts)
+                reason, values, lin = _assess(robot, sol, pv, opts)
                 if reason != "reachable":
                     break
                 ks.append(sign * k)
-                prev, pv = sol, _Point(0, 0, 0, values=values)
+                prev, pv = _with_linearization(sol, lin), _Point(0, 0, 0, values=values)
     if not ks:
         return np.zeros(0)
     return z0 + np.arange(min(ks), max(ks) + 1) * step
@@ -643,8 +705,9 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
     progress : callable(done, total), optional
         Called after every finished plane.
     stats : dict, optional
-        Filled with run statistics: points, failed points, seconds on all / failed points,
-        mean Newton iterations, wall time, planes computed and planes resumed.
+        Filled with run statistics: points, failed points, seconds on all / failed points
+        and in the IK solves, fresh Jacobian evaluations (all / on failed points), mean
+        Newton iterations, wall time, planes computed and planes resumed.
 
     Returns
     -------
@@ -761,9 +824,12 @@ def _run_stats(planes: Mapping[str, dict], computed: Sequence[str], wall: float,
         status = np.concatenate([p["solver_status"] for p in solved])
         secs = np.concatenate([p["seconds"] for p in solved])
         its = np.concatenate([p["iterations"] for p in solved])
+        jev = np.concatenate([p.get("jacobians", np.zeros(len(p["i"]))) for p in solved])
+        ssecs = np.concatenate([p.get("solve_seconds", np.zeros(len(p["i"])))
+                                for p in solved])
     else:
-        reason = status = its = np.zeros(0, dtype=int)
-        secs = np.zeros(0)
+        reason = status = its = jev = np.zeros(0, dtype=int)
+        secs = ssecs = np.zeros(0)
     attempted = status >= 0
     failed = attempted & (reason == _CODE["not_converged"])
     return {
@@ -772,6 +838,9 @@ def _run_stats(planes: Mapping[str, dict], computed: Sequence[str], wall: float,
         "failed": int(failed.sum()),
         "seconds_points": float(secs.sum()),
         "seconds_failed": float(secs[failed].sum()),
+        "seconds_solve": float(ssecs.sum()),
+        "jacobians": int(jev[attempted].sum()),
+        "jacobians_failed": int(jev[failed].sum()),
         "mean_iterations": float(its[attempted].mean()) if attempted.any() else float("nan"),
         "mean_iterations_converged": (float(its[attempted & ~failed].mean())
                                       if (attempted & ~failed).any() else float("nan")),

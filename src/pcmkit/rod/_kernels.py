@@ -728,8 +728,8 @@ def _left_jacobian_inv(e):
 
 @njit(**_JIT)
 def robot_linearize(
-    nodes, seg_len, dseg_dinput, nsteps, prm, rod_input, dbase_dinput, Bm, nz, z_off,
-    joint, reduced, attach, attach_R, p_plat, R_plat, force, moment, Ls, n_inputs,
+    nodes, seg_len, dseg_dinput, nsteps, jac_steps, prm, rod_input, dbase_dinput, Bm, nz,
+    z_off, joint, reduced, attach, attach_R, p_plat, R_plat, force, moment, Ls, n_inputs,
     mode, res, defects, J, Phi_store, tips,
 ):
     """Residual of the whole robot, and its condensed linearisation.
@@ -743,6 +743,9 @@ def robot_linearize(
     ----------
     nodes : (N, S, 13) node states; node 0 is the rod base (p, q set by the actuator).
     seg_len : (N,) segment length (rod length / S).
+    nsteps, jac_steps : RK4 steps per segment of the state (the residual), and of the
+        variational equations in MODE_FRESH (== nsteps: the exact derivative of the discrete
+        map; fewer: a cheaper, approximate Jacobian for chord steps).
     dseg_dinput : (N,) d(segment length)/d(its input) (1/S for rod-feed actuators, else 0).
     prm : (N, 10) rod parameters.
     rod_input : (N,) index of the input that moves each rod.
@@ -806,9 +809,11 @@ def robot_linearize(
         # ---- integrate the segments, accumulate the tip linearisation
         for k in range(S):
             if mode == MODE_FRESH:
-                _transition(nodes[i, k], seg_len[i], nsteps, prm[i], yend, Phi,
+                _transition(nodes[i, k], seg_len[i], jac_steps, prm[i], yend, Phi,
                             3 if k == 0 else 0, 10 if dseg_dinput[i] != 0.0 else 9)
                 Phi_store[i, k] = Phi
+                if jac_steps != nsteps:
+                    _integrate_end(nodes[i, k], seg_len[i], nsteps, prm[i], yend)
             else:
                 _integrate_end(nodes[i, k], seg_len[i], nsteps, prm[i], yend)
                 if mode == MODE_STORED:
@@ -1167,9 +1172,9 @@ def _rotation_step(v, R, out):
 
 @njit(**_JIT)
 def _eval_into(nodes, inputs, p_plat, R_plat, mode, kind, rod_input, origin, direction, normal,
-               arm, rod_length, base_q, nsteps, prm, Bm, nz, z_off, joint, reduced, attach,
-               attach_R, force, moment, Ls, n_inputs, S, res, defects, J, Phi_store, tips,
-               pos, dpos, length, dlength, out):
+               arm, rod_length, base_q, nsteps, jac_steps, prm, Bm, nz, z_off, joint, reduced,
+               attach, attach_R, force, moment, Ls, n_inputs, S, res, defects, J, Phi_store,
+               tips, pos, dpos, length, dlength, out):
     """Base frames + robot_linearize; out[0] = max-norm, out[1] = merit. False if a length
     is not positive."""
     base_frames(inputs, kind, rod_input, origin, direction, normal, arm, rod_length, pos, dpos,
@@ -1184,9 +1189,9 @@ def _eval_into(nodes, inputs, p_plat, R_plat, mode, kind, rod_input, origin, dir
             nodes[i, 0, 3 + a] = base_q[i, a]
     seg = length / S
     dseg = dlength / S
-    rlin = robot_linearize(nodes, seg, dseg, nsteps, prm, rod_input, dpos, Bm, nz, z_off,
-                           joint, reduced, attach, attach_R, p_plat, R_plat, force, moment,
-                           Ls, n_inputs, mode, res, defects, J, Phi_store, tips)
+    rlin = robot_linearize(nodes, seg, dseg, nsteps, jac_steps, prm, rod_input, dpos, Bm, nz,
+                           z_off, joint, reduced, attach, attach_R, p_plat, R_plat, force,
+                           moment, Ls, n_inputs, mode, res, defects, J, Phi_store, tips)
     norm = 0.0
     merit = 0.0
     for a in range(res.shape[0]):
@@ -1224,8 +1229,8 @@ CHORD_MAX_STEPS = 6.0
 def newton_solve(
     nodes, p_plat, R_plat, inputs, solve_kind, cols, units,
     kind, rod_input, origin, direction, normal, arm, rod_length, base_q,
-    nsteps, prm, Bm, nz, z_off, joint, reduced, attach, attach_R, force, moment, Ls,
-    tol, step_tol, max_iterations, chord_contraction, max_rotation_step,
+    nsteps, jac_steps, prm, Bm, nz, z_off, joint, reduced, attach, attach_R, force, moment,
+    Ls, tol, step_tol, max_iterations, chord_contraction, max_rotation_step,
     lin_Phi, lin_LU, lin_piv, lin_valid, info, tips_out,
 ):
     """The whole Newton solve in compiled code (same algorithm as pcmkit.solve._newton_py).
@@ -1287,9 +1292,9 @@ def newton_solve(
         if fresh:
             ok, rl = _eval_into(nodes, inputs, p_plat, R_plat, MODE_FRESH, kind, rod_input,
                                 origin, direction, normal, arm, rod_length, base_q, nsteps,
-                                prm, Bm, nz, z_off, joint, reduced, attach, attach_R, force,
-                                moment, Ls, n_inputs, S, res, defects, J, lin_Phi, tips, pos,
-                                dpos, length, dlength, out)
+                                jac_steps, prm, Bm, nz, z_off, joint, reduced, attach,
+                                attach_R, force, moment, Ls, n_inputs, S, res, defects, J,
+                                lin_Phi, tips, pos, dpos, length, dlength, out)
             if not ok:
                 info[0], info[1], info[2], info[3] = ST_BAD_LENGTH, it, njev, np.inf
                 return
@@ -1307,9 +1312,9 @@ def newton_solve(
         elif not have_ev:
             ok, rl = _eval_into(nodes, inputs, p_plat, R_plat, MODE_STORED, kind, rod_input,
                                 origin, direction, normal, arm, rod_length, base_q, nsteps,
-                                prm, Bm, nz, z_off, joint, reduced, attach, attach_R, force,
-                                moment, Ls, n_inputs, S, res, defects, dummyJ, lin_Phi, tips,
-                                pos, dpos, length, dlength, out)
+                                jac_steps, prm, Bm, nz, z_off, joint, reduced, attach,
+                                attach_R, force, moment, Ls, n_inputs, S, res, defects, dummyJ,
+                                lin_Phi, tips, pos, dpos, length, dlength, out)
             if not ok:
                 info[0], info[1], info[2], info[3] = ST_BAD_LENGTH, it, njev, np.inf
                 return
@@ -1373,8 +1378,8 @@ def newton_solve(
                          Ls, alpha)
             ok, rl = _eval_into(trial_nodes, trial_in, trial_p, trial_R, MODE_STORED, kind,
                                 rod_input, origin, direction, normal, arm, rod_length, base_q,
-                                nsteps, prm, Bm, nz, z_off, joint, reduced, attach, attach_R,
-                                force, moment, Ls, n_inputs, S, res_t, defects_t, dummyJ,
+                                nsteps, jac_steps, prm, Bm, nz, z_off, joint, reduced, attach,
+                                attach_R, force, moment, Ls, n_inputs, S, res_t, defects_t, dummyJ,
                                 lin_Phi, tips_t, pos_t, dpos_t, length_t, dlength_t, out_t)
             if ok and np.isfinite(out_t[1]) and (out_t[1] <= (1.0 - 1e-4 * alpha) * merit
                                                 or out_t[0] < tol):
@@ -1415,8 +1420,25 @@ def solution_summary(R, tips, attach_R, R_out, q_out, joint_tilt):
 
     Returns (parasitic angle, tilt) in rad.
     """
-    U, _, Vt = np.linalg.svd(R)
-    Ro = U @ Vt
+    # polar factor: Newton-Schulz from a nearly orthogonal R (the solver's products of
+    # exponentials drift by ~1e-16 per step), the SVD otherwise
+    Ro = R.copy()
+    ok = False
+    for _ in range(POLAR_ITERATIONS):
+        AtA = Ro.T @ Ro
+        err = 0.0
+        for a in range(3):
+            for b in range(3):
+                err = max(err, abs(AtA[a, b] - (1.0 if a == b else 0.0)))
+        if err < 1e-15:
+            ok = True
+            break
+        if err > 0.1:
+            break
+        Ro = 1.5 * Ro - 0.5 * (Ro @ AtA)
+    if not ok:
+        U, _, Vt = np.linalg.svd(R)
+        Ro = U @ Vt
     R_out[:, :] = Ro
     t = Ro[0, 0] + Ro[1, 1] + Ro[2, 2]
     if t > max(Ro[0, 0], max(Ro[1, 1], Ro[2, 2])):
@@ -1460,3 +1482,55 @@ def solution_summary(R, tips, attach_R, R_out, q_out, joint_tilt):
     parasitic = 2.0 * np.arctan2(vs, abs(q_out[0]))
     tilt = np.arctan2(np.sqrt(Ro[0, 2] ** 2 + Ro[1, 2] ** 2), Ro[2, 2])
     return parasitic, tilt
+
+
+POLAR_ITERATIONS = 8
+
+
+@njit(**_JIT)
+def predict_state(w, H, nodes, position, R, inputs):
+    """Weighted sum of packed states (rows of H, the last len(w) are used), unpacked.
+
+    A packed state is [nodes (N, S, 13) raveled, platform position (3), rotation matrix (9,
+    row-major), inputs]. Node quaternions are normalised and the rotation matrix is made
+    orthogonal again by Newton-Schulz polar iterations (R <- 1.5 R - 0.5 R R^T R, quadratic
+    convergence: two suffice for an extrapolation along a smooth path).
+    """
+    k = w.shape[0]
+    r0 = H.shape[0] - k
+    m = H.shape[1]
+    v = np.zeros(m)
+    for i in range(k):
+        wi = w[i]
+        for j in range(m):
+            v[j] += wi * H[r0 + i, j]
+    N, S = nodes.shape[0], nodes.shape[1]
+    o = 0
+    for i in range(N):
+        for s in range(S):
+            for j in range(13):
+                nodes[i, s, j] = v[o + j]
+            nq = np.sqrt(v[o + 3] ** 2 + v[o + 4] ** 2 + v[o + 5] ** 2 + v[o + 6] ** 2)
+            for j in range(3, 7):
+                nodes[i, s, j] /= nq
+            o += 13
+    for a in range(3):
+        position[a] = v[o + a]
+    o += 3
+    A = np.empty((3, 3))
+    for a in range(3):
+        for b in range(3):
+            A[a, b] = v[o + 3 * a + b]
+    o += 9
+    for _ in range(POLAR_ITERATIONS):
+        AtA = A.T @ A
+        err = 0.0
+        for a in range(3):
+            for b in range(3):
+                err = max(err, abs(AtA[a, b] - (1.0 if a == b else 0.0)))
+        if err < 1e-15:
+            break
+        A = 1.5 * A - 0.5 * (A @ AtA)
+    R[:, :] = A
+    for j in range(inputs.shape[0]):
+        inputs[j] = v[o + j]

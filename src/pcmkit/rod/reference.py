@@ -194,8 +194,8 @@ def tip_rows(tip, p_plat, R_plat, attach, attach_R, joint, reduced, Ls):
 
 
 def robot_linearize(
-    nodes, seg_len, dseg_dinput, nsteps, prm, rod_input, dbase_dinput, Bm, nz, z_off,
-    joint, reduced, attach, attach_R, p_plat, R_plat, force, moment, Ls, n_inputs,
+    nodes, seg_len, dseg_dinput, nsteps, jac_steps, prm, rod_input, dbase_dinput, Bm, nz,
+    z_off, joint, reduced, attach, attach_R, p_plat, R_plat, force, moment, Ls, n_inputs,
     mode, res, defects, J, Phi_store, tips,
 ):
     """Same contract as pcmkit.rod._kernels.robot_linearize."""
@@ -221,7 +221,9 @@ def robot_linearize(
                 A = np.hstack([Phi[:, :12] @ A[:, :12], Phi[:, :12] @ A[:, 12:] + Phi[:, 12:]])
                 c = Phi[:, :12] @ c
             elif want_jac:
-                integrate_with_transition(nodes[i, k], seg_len[i], nsteps, prm[i], yend, Phi)
+                integrate_with_transition(nodes[i, k], seg_len[i], jac_steps, prm[i], yend, Phi)
+                if jac_steps != nsteps:
+                    yend = integrate(nodes[i, k], seg_len[i], nsteps, prm[i], np.empty((0, 13)))
                 # same contract as the kernel: columns that cannot matter are zero
                 if k == 0:
                     Phi[:, 3:6] = 0.0   # the clamp's orientation is given
@@ -325,3 +327,20 @@ def rod_stresses(Y, section, stress):
     for i in range(Y.shape[0]):
         t = np.array([quat_to_rot(q)[:, 2] for q in Y[i, :, 3:7]])
         stress[i] = von_mises_stress(Y[i, :, 7:10], Y[i, :, 10:13], t, *section[i])
+
+
+def predict_state(w, H, nodes, position, R, inputs):
+    """Weighted sum of packed states, unpacked (see pcmkit.rod._kernels.predict_state)."""
+    v = w @ H[len(H) - len(w):]
+    n = nodes.size
+    nodes[:] = v[:n].reshape(nodes.shape)
+    q = nodes[:, :, 3:7]
+    q /= np.linalg.norm(q, axis=2, keepdims=True)
+    position[:] = v[n:n + 3]
+    A = v[n + 3:n + 12].reshape(3, 3)
+    for _ in range(8):
+        if np.max(np.abs(A.T @ A - np.eye(3))) < 1e-15:
+            break
+        A = 1.5 * A - 0.5 * A @ A.T @ A
+    R[:] = A
+    inputs[:] = v[n + 12:]
