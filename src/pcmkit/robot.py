@@ -27,7 +27,7 @@ _JOINT = {"spherical": K.SPHERICAL, "clamped": K.CLAMPED, "clamped_free_twist": 
 _KIND_LINEAR, _KIND_ROTARY, _KIND_FEED = K.KIND_LINEAR, K.KIND_ROTARY, K.KIND_FEED
 
 
-JACOBIAN_STEP_FRACTION = 0.4
+JACOBIAN_STEP_FRACTION = 0.3
 
 
 def jacobian_steps(steps_per_segment: int) -> int:
@@ -38,13 +38,15 @@ def jacobian_steps(steps_per_segment: int) -> int:
     variational equations is a chord-method approximation. Measured on keops-delta (10 steps
     per segment; spectral radius of J_coarse^-1 J - I, the chord contraction): 8 / 5 / 4 / 3
     steps: 4e-4 / 4e-3 / 9e-3 / 2.5e-2 at Fz = 50 N, 1e-7 to 1e-5 unloaded; stewart-gough
-    4e-6 to 4e-4. 40 % of the steps (at least 2) costs 40 % and keeps the contraction below
-    1e-2. Sensitivities (pcmkit.analysis) always use the exact Jacobian.
+    4e-6 to 4e-4. With 30 % of the steps (at least 2) the Jacobian costs about a third and a
+    warm solve from a predicted start still needs two chord steps after it: warm FK on
+    keops-delta at 50 N (1 mm steps) took 0.256 / 0.250 / 0.268 / 0.280 / 0.310 ms with 2 / 3
+    / 4 / 5 / 10 steps in one run. Sensitivities (pcmkit.analysis) use the exact Jacobian.
 
     Examples
     --------
     >>> jacobian_steps(10), jacobian_steps(40), jacobian_steps(2)
-    (4, 16, 2)
+    (3, 12, 2)
     """
     return min(steps_per_segment, max(2, round(JACOBIAN_STEP_FRACTION * steps_per_segment)))
 

@@ -74,6 +74,11 @@ PREDICTOR_COSINE = 0.98  # extrapolate along the last steps only if the new one 
 # raises the residual), so a solve whose chord steps failed makes the next solves start with a
 # fresh Jacobian, and tries chord steps again every FRESH_RETRY-th solve.
 FRESH_RETRY = 4
+# A chord-only solve of this many iterations costs more than a fresh (coarse) Jacobian and one
+# step (one fresh evaluation ~ 3 residual evaluations): it counts as a chord failure. Measured
+# (warm 1 mm paths, one run): stewart-gough FK 0.288 / 0.224 / 0.228 ms with no such rule / 3 /
+# 4 iterations, keops-delta unloaded FK 0.126 / 0.137 / 0.128 ms, the other paths unchanged.
+CHORD_EXPENSIVE = 4
 PREDICTOR_MAX_RATIO = 2.0  # ... and is at most this many times longer
 
 
@@ -358,19 +363,29 @@ def _factorise(A: NDArray):
 
 
 def _parameters(robot, prob: _Problem) -> tuple[str, NDArray]:
-    """The problem's parameters as one scaled vector (for the secant predictor)."""
-    Ls = robot._layout.Ls
-    load = np.concatenate([prob.force / STEP_FORCE, prob.moment / (STEP_FORCE * Ls)])
+    """The problem's parameters as one scaled vector (for the predictor's path geometry):
+    inputs (FK) or position [and rotation] (IK) and the load, each divided by its
+    continuation step."""
+    scales = robot.__dict__.setdefault("_solver_parameter_scales", {})
     if prob.kind == "forward":
-        unit = robot.__dict__.get("_solver_input_steps")
-        if unit is None:
-            unit = robot.__dict__["_solver_input_steps"] = np.array(
-                [STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units])
-        return "forward", np.concatenate([prob.inputs / unit, load])
-    parts = [prob.position / STEP_POSITION, load]
-    if prob.rotation is not None:
-        parts.append(_rotation_parameter(prob.rotation) / STEP_ANGLE)
-    return "inverse", np.concatenate(parts)
+        sc = scales.get("forward")
+        if sc is None:
+            sc = scales["forward"] = 1.0 / np.concatenate([
+                [STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units],
+                np.full(3, STEP_FORCE), np.full(3, STEP_FORCE * robot._layout.Ls)])
+        return "forward", np.concatenate((prob.inputs, prob.force, prob.moment)) * sc
+    rot = prob.rotation is not None
+    sc = scales.get(("inverse", rot))
+    if sc is None:
+        sc = scales[("inverse", rot)] = 1.0 / np.concatenate([
+            np.full(3, STEP_POSITION), np.full(3, STEP_FORCE),
+            np.full(3, STEP_FORCE * robot._layout.Ls), np.full(3 if rot else 0, STEP_ANGLE)])
+    if rot:
+        v = np.concatenate((prob.position, prob.force, prob.moment,
+                            _rotation_parameter(prob.rotation)))
+    else:
+        v = np.concatenate((prob.position, prob.force, prob.moment))
+    return "inverse", v * sc
 
 
 def _rotation_parameter(R: NDArray) -> NDArray:
@@ -389,10 +404,9 @@ def _prepare(robot, st: SolverState, prob: _Problem,
     """The start of a solve: the state with the problem's targets set, extrapolated from the
     last solves of the chain when the new one continues them (polynomial predictor).
 
-    ``st.prev`` holds the chain's history: ``(kind, (cs, H, steps))`` for up to
-    PREDICTOR_ORDER + 1 earlier converged solves, oldest first, the last being ``st`` itself:
-    ``cs`` their scaled problem parameters (:func:`_parameters`), ``steps`` the steps between
-    them (:func:`_path_steps`), ``H`` their states packed as rows
+    ``st.prev`` holds the chain's history: ``(kind, (cs, H))`` for up to PREDICTOR_ORDER + 1
+    earlier converged solves, oldest first, the last being ``st`` itself: ``cs`` their scaled
+    problem parameters (:func:`_parameters`) and ``H`` their states packed, as rows
     (:func:`_pack_state`; the kernels' ``predict_state`` unpacks them). Over the longest
     tail of that history that lies on a nearly straight line with nearly regular steps, and
     continues to the new parameters, the state is extrapolated by Lagrange polynomials in
@@ -407,29 +421,31 @@ def _prepare(robot, st: SolverState, prob: _Problem,
         return new, predicted
     kind, c_new = _parameters(robot, prob)
     hist = st.prev[1] if (st.prev is not None and st.prev[0] == kind) else None
-    if predict and hist is not None and hist[0][-1].shape == c_new.shape:
-        cs, H, steps = hist
-        w = _extrapolation_weights(cs, c_new, steps=steps)
-        if w is not None:
+    if predict and hist is not None and hist[0].shape[1] == c_new.shape[0]:
+        cs, H = hist
+        w = np.empty(PREDICTOR_ORDER + 1)
+        k = robot._kern.extrapolation_weights(cs, c_new, PREDICTOR_ORDER, PREDICTOR_COSINE,
+                                              PREDICTOR_MAX_RATIO, w)
+        if k:
             new.nodes = np.empty_like(st.nodes)
             new.position = np.empty(3)
             new.rotation = np.empty((3, 3))
             new.inputs = np.empty_like(st.inputs)
-            robot._kern.predict_state(w, H, new.nodes, new.position, new.rotation, new.inputs)
+            robot._kern.predict_state(w[:k], H, new.nodes, new.position, new.rotation,
+                                      new.inputs)
             predicted = True
     new.prev = ("pending", kind, c_new, hist)  # completed by _remember_start
     _set_targets(new, prob)
     return new, predicted
 
 
-def _extrapolation_weights(cs: list, c_new: NDArray, max_ratio: float = PREDICTOR_MAX_RATIO,
-                           steps: list | None = None) -> NDArray | None:
+def _extrapolation_weights(cs: list, c_new: NDArray,
+                           max_ratio: float = PREDICTOR_MAX_RATIO) -> NDArray | None:
     """Lagrange weights extrapolating values at parameters ``cs`` (oldest first, the last
     is the current point) to ``c_new``, over the longest tail of ``cs`` (at most
     PREDICTOR_ORDER + 1 points) that is a nearly straight, nearly evenly stepped line
     continued by the new step. Returns the weights of that tail (oldest first), or None if
-    not even the last step qualifies. ``steps`` may give the steps between consecutive
-    ``cs`` precomputed (see :func:`_path_steps`).
+    not even the last step qualifies (the rule of the kernels' ``extrapolation_weights``).
 
     Examples
     --------
@@ -438,52 +454,10 @@ def _extrapolation_weights(cs: list, c_new: NDArray, max_ratio: float = PREDICTO
     >>> _extrapolation_weights(cs, np.array([3.0]))  # quadratic: 3 y2 - 3 y1 + y0
     array([ 1., -3.,  3.])
     """
-    d_new = c_new - cs[-1]
-    l_new = math.sqrt(float(d_new @ d_new))
-    if l_new == 0.0 or len(cs) < 2:
-        return None
-    if steps is None:
-        steps = _path_steps(cs)
-    pos = [0.0]  # path positions of the tail, newest first; the target is at +l_new
-    d, ln, _ = steps[-1]
-    cos = float(d @ d_new) / (ln * l_new) if ln > 0.0 else -1.0
-    prev_l = l_new
-    for k in range(len(steps) - 1, -1, -1):
-        if len(pos) > PREDICTOR_ORDER:
-            break
-        d, ln, cos_next = steps[k]
-        if k < len(steps) - 1:
-            cos = steps[k + 1][2]  # between step k and step k + 1
-        if ln == 0.0 or cos < PREDICTOR_COSINE or not 1.0 / max_ratio <= prev_l / ln <= max_ratio:
-            break
-        pos.append(pos[-1] - ln)
-        prev_l = ln
-    if len(pos) < 2:
-        return None
-    ts = pos[::-1]  # oldest first
-    w = [1.0] * len(ts)
-    for k in range(len(ts)):
-        for j in range(len(ts)):
-            if j != k:
-                w[k] *= (l_new - ts[j]) / (ts[k] - ts[j])
-    return np.array(w)
-
-
-def _path_steps(cs: list) -> list:
-    """Steps between consecutive parameters: (c_k - c_{k-1}, its length, the cosine of its
-    angle with the step before it, -1 for the first)."""
-    out = []
-    for k in range(1, len(cs)):
-        out.append(_next_step(out[-1] if out else None, cs[k] - cs[k - 1]))
-    return out
-
-
-def _next_step(prev, d: NDArray) -> tuple:
-    ln = math.sqrt(float(d @ d))
-    cos = -1.0
-    if prev is not None and prev[1] > 0.0 and ln > 0.0:
-        cos = float(prev[0] @ d) / (prev[1] * ln)
-    return (d, ln, cos)
+    w = np.empty(PREDICTOR_ORDER + 1)
+    k = K.extrapolation_weights(np.asarray(cs, dtype=float), np.asarray(c_new, dtype=float),
+                                PREDICTOR_ORDER, PREDICTOR_COSINE, max_ratio, w)
+    return w[:k] if k else None
 
 
 def _set_targets(new: SolverState, prob: _Problem) -> None:
@@ -509,20 +483,19 @@ def _remember_start(robot, start: SolverState, start_prob: _Problem | None,
     if pending is None or pending[0] != "pending":
         return
     _, kind, c_new, hist = pending
-    if hist is None:
-        cs, rows, steps = [], [], []
+    row = _pack_state(result_state)
+    keep = PREDICTOR_ORDER
+    if hist is not None:
+        cs = np.vstack((hist[0][-keep:], c_new))
+        H = np.vstack((hist[1][-keep:], row))
+    else:
+        cs, H = c_new[None, :], row[None, :]
         if start_prob is not None:
             k0, c_start = _parameters(robot, start_prob)
             if k0 == kind and c_start.shape == c_new.shape:
-                cs, rows = [c_start], [_pack_state(start)]
-    else:
-        cs, rows, steps = list(hist[0]), list(hist[1]), list(hist[2])
-    keep = PREDICTOR_ORDER
-    if cs:
-        steps = steps[-(keep - 1):] + [_next_step(steps[-1] if steps else None, c_new - cs[-1])]
-    cs = cs[-keep:] + [c_new]
-    rows = rows[-keep:] + [_pack_state(result_state)]
-    result_state.prev = (kind, (cs, np.array(rows), steps))
+                cs = np.vstack((c_start, c_new))
+                H = np.vstack((_pack_state(start), row))
+    result_state.prev = (kind, (cs, H))
 
 
 _STATUS = {
@@ -557,7 +530,7 @@ def _newton(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: float,
     if lin is not None and lin0 is not None:
         if fresh_start:
             counts = (lin0.chord_failures, lin0.fresh_streak + 1)
-        elif res.jacobian_evaluations > 0:
+        elif res.jacobian_evaluations > 0 or res.iterations >= CHORD_EXPENSIVE:
             counts = (lin0.chord_failures + 1, 0)
         else:
             counts = (0, 0)
@@ -727,15 +700,22 @@ def _vec3(name: str, v: ArrayLike | None) -> NDArray[np.float64]:
     return a
 
 
+_ROTATION_ARG_CACHE: dict = {}
+
+
 def _rotation_arg(orientation: ArrayLike) -> NDArray[np.float64]:
+    """A validated rotation matrix from a unit quaternion or a rotation matrix (the last few
+    quaternions are memoised: paths often keep the orientation)."""
     a = np.asarray(orientation, dtype=float)
     if a.shape == (4,):
-        nq = math.sqrt(float(a @ a))
-        # hand-typed quaternions (0.7071, 0.7071, 0, 0) are unit to ~1e-5: accept 1e-4
-        if not np.isfinite(nq) or abs(nq - 1.0) > QUATERNION_NORM_TOL:
-            raise ValueError(f"orientation quaternion must be unit to {QUATERNION_NORM_TOL:g} "
-                             f"(norm {nq:.6g})")
-        return matrix_from_quaternion(a / nq)
+        key = tuple(a.tolist())
+        R = _ROTATION_ARG_CACHE.get(key)
+        if R is None:
+            if len(_ROTATION_ARG_CACHE) > 64:
+                _ROTATION_ARG_CACHE.clear()
+            R = _ROTATION_ARG_CACHE[key] = _quaternion_arg(a)
+            R.setflags(write=False)
+        return R.copy()
     if a.shape == (3, 3):
         if not np.allclose(a.T @ a, np.eye(3), atol=1e-8) or np.linalg.det(a) < 0:
             raise ValueError("orientation matrix must be a rotation matrix")
@@ -743,9 +723,23 @@ def _rotation_arg(orientation: ArrayLike) -> NDArray[np.float64]:
     raise ValueError("orientation must be a unit quaternion (4,) or a rotation matrix (3, 3)")
 
 
+def _quaternion_arg(a: NDArray) -> NDArray[np.float64]:
+    """Rotation matrix of a (nearly) unit quaternion given by the caller."""
+    nq = math.sqrt(float(a @ a))
+    # hand-typed quaternions (0.7071, 0.7071, 0, 0) are unit to ~1e-5: accept 1e-4
+    if not np.isfinite(nq) or abs(nq - 1.0) > QUATERNION_NORM_TOL:
+        raise ValueError(f"orientation quaternion must be unit to {QUATERNION_NORM_TOL:g} "
+                         f"(norm {nq:.6g})")
+    return matrix_from_quaternion(a / nq)
+
+
 def _limit_violation(robot, inputs: NDArray) -> str | None:
     lim = robot._input_limits
-    if np.all((inputs >= lim[:, 0] - 1e-12) & (inputs <= lim[:, 1] + 1e-12)):
+    bounds = robot.__dict__.get("_solver_bounds")
+    if bounds is None:
+        bounds = robot.__dict__["_solver_bounds"] = [(lo - 1e-12, hi + 1e-12)
+                                                      for lo, hi in lim.tolist()]
+    if all(lo <= x <= hi for x, (lo, hi) in zip(inputs.tolist(), bounds, strict=True)):
         return None
     for j, (x, (lo, hi)) in enumerate(zip(inputs, lim, strict=True)):
         if not lo - 1e-12 <= x <= hi + 1e-12:
@@ -954,7 +948,7 @@ def _predict(robot, state: SolverState, state_prob: _Problem, prob: _Problem, ws
     ev = _evaluate(robot, trial, prob, ws, jac=False, lin_Phi=lin.Phi)
     if ev is None or not np.isfinite(ev[2]):
         return state, njac
-    ds = scipy.linalg.lu_solve(lin.lu, -ev[0], check_finite=False)
+    ds = _lu_solve(robot, lin.lu, -ev[0])
     if not np.all(np.isfinite(ds)):
         return state, njac
     Nz = robot._layout.n_z
@@ -965,6 +959,16 @@ def _predict(robot, state: SolverState, state_prob: _Problem, prob: _Problem, ws
     predicted = _apply(robot, trial, full, alpha, prob.kind, ws, ev[3], ev[4], lin.Phi)
     predicted.prev = None  # not an equilibrium: no history for the polynomial predictor
     return predicted, njac
+
+
+def _lu_solve(robot, lu: tuple, b: NDArray) -> NDArray:
+    """Solve with a stored factorisation: compiled for the numba backend (scipy's LAPACK
+    brings its own threaded BLAS, slow for these small systems when the cores are busy)."""
+    if robot.backend != "numba":
+        return scipy.linalg.lu_solve(lu, b, check_finite=False)
+    x = np.empty_like(b)
+    K.lu_solve(lu[0], np.asarray(lu[1], dtype=np.int64), b, x)
+    return x
 
 
 def _on_branch(robot, predicted: SolverState, b: SolverState, kind: str) -> bool:

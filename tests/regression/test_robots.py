@@ -48,8 +48,10 @@ def test_symmetric_keops_is_level_and_shares_load(robots, fz):
     norms = np.linalg.norm(sol.tip_forces, axis=1)
     np.testing.assert_allclose(norms, norms[0], rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(sol.tip_forces.sum(axis=0), [0, 0, fz], atol=1e-9)
-    # spherical joints: no moment at the rod tips
-    assert np.abs(sol.tip_moments).max() < 1e-10
+    # spherical joints: no moment at the rod tips, to the solver's tolerance (the joint rows
+    # are m(L) / Ls, converged to a scaled residual of 1e-9)
+    Ls = robots["keops-delta"]._layout.Ls
+    assert np.abs(sol.tip_moments).max() / Ls < pcmkit.solve.DEFAULT_TOL
 
 
 def test_load_lowers_the_platform(robots):

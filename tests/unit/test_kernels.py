@@ -209,3 +209,27 @@ def test_predict_state_matches_reference():
     np.testing.assert_allclose(inputs, v[-n_in:], rtol=1e-14)
     np.testing.assert_allclose(nodes[:, :, 7:13], v[:N * S * 13].reshape(N, S, 13)[:, :, 7:13],
                                rtol=1e-14)
+
+
+def test_extrapolation_weights_match_reference():
+    """Compiled and NumPy path-extrapolation weights agree, including the cases that stop
+    the tail (corner, reversal, uneven steps) and the none-case."""
+    line = np.array([[0.0, 0.0], [1.0, 0.0], [2.1, 0.0], [3.0, 0.0]])
+    corner = np.array([[0.0, -2.0], [0.0, -1.0], [0.0, 0.0], [1.0, 0.0]])
+    uneven = np.array([[0.0, 0.0], [0.2, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    cases = [(line, [4.0, 0.0]), (line, [3.5, 0.01]), (corner, [2.0, 0.0]),
+             (corner, [0.0, 0.0]), (uneven, [3.0, 0.0]), (line[:1], [1.0, 0.0]),
+             (line, [3.0, 0.0])]
+    for cs, c_new in cases:
+        for order in (1, 2, 3):
+            wk, wr = np.zeros(order + 1), np.zeros(order + 1)
+            args = (cs, np.array(c_new), order, 0.98, 2.0)
+            nk = K.extrapolation_weights(*args, wk)
+            nr = REF.extrapolation_weights(*args, wr)
+            assert nk == nr
+            np.testing.assert_allclose(wk[:nk], wr[:nr], rtol=1e-12)
+            if nk:
+                assert abs(wk[:nk].sum() - 1.0) < 1e-12  # constants are reproduced
+    w = np.zeros(4)
+    assert K.extrapolation_weights(corner, np.array([2.0, 0.0]), 3, 0.98, 2.0, w) == 2
+    assert K.extrapolation_weights(uneven, np.array([3.0, 0.0]), 3, 0.98, 2.0, w) == 3

@@ -556,6 +556,39 @@ def _mm(A, B, out):
 
 
 @njit(**_JIT)
+def _chain_mm(Phi, A, out):
+    """out = Phi[:, :12] A + [0 | Phi[:, 12]] for a segment transition Phi (12 x 13) and the
+    accumulated A = d xi_node / d [xi_0, L] (12 x 13).
+
+    Uses the structure of both: Phi's position columns are [I; 0] (a shift of the segment's
+    start shifts its end and nothing else), and A's base-rotation columns 3-5 are zero (the
+    clamp's orientation is given), so they stay zero and are not computed.
+    """
+    for j in range(13):
+        if 3 <= j < 6:
+            for a in range(N_XI):
+                out[a, j] = 0.0
+            continue
+        for a in range(N_XI):
+            s = A[a, j] if a < 3 else 0.0
+            for k in range(3, N_XI):
+                s += Phi[a, k] * A[k, j]
+            out[a, j] = s
+    for a in range(N_XI):
+        out[a, 12] += Phi[a, 12]
+
+
+@njit(**_JIT)
+def _chain_mv(Phi, x, out):
+    """out = Phi[:, :12] x, with Phi's position columns [I; 0] (see _chain_mm)."""
+    for a in range(N_XI):
+        s = x[a] if a < 3 else 0.0
+        for k in range(3, N_XI):
+            s += Phi[a, k] * x[k]
+        out[a] = s
+
+
+@njit(**_JIT)
 def _mv(A, x, out):
     """out = A @ x (explicit loops)."""
     for i in range(A.shape[0]):
@@ -832,11 +865,9 @@ def robot_linearize(
                     c[:] = 0.0
                 else:
                     if mode == MODE_FRESH:
-                        _mm(Phi[:, :12], A, A2)
-                        for a in range(N_XI):
-                            A2[a, 12] += Phi[a, 12]
+                        _chain_mm(Phi, A, A2)
                         A[:, :] = A2
-                    _mv(Phi[:, :12], c, c2)
+                    _chain_mv(Phi, c, c2)
                     c[:] = c2
                 if k < S - 1:
                     for a in range(N_XI):
@@ -971,8 +1002,9 @@ def robot_update(nodes, Phi_store, defects_raw_scale, dz, dbase, dlen, Bm, nz, z
         for k in range(S - 1):
             Phi = Phi_store[i, k]
             for a in range(N_XI):
-                s = Phi[a, 12] * dls
-                for b in range(N_XI):
+                # Phi's position columns are [I; 0] (see _chain_mm)
+                s = Phi[a, 12] * dls + (dX[a] if a < 3 else 0.0)
+                for b in range(3, N_XI):
                     s += Phi[a, b] * dX[b]
                 d = defects_raw_scale[i, k, a]
                 if 3 <= a < 6:
@@ -1534,3 +1566,60 @@ def predict_state(w, H, nodes, position, R, inputs):
     R[:, :] = A
     for j in range(inputs.shape[0]):
         inputs[j] = v[o + j]
+
+
+@njit(**_JIT)
+def extrapolation_weights(cs, c_new, order, min_cos, max_ratio, w):
+    """Lagrange weights (into w[:k], oldest first) extrapolating the rows of cs (oldest
+    first, the last is the current point) to c_new over the longest tail of at most
+    order + 1 rows that is a nearly straight (step cosines >= min_cos), nearly evenly stepped
+    (successive step ratios within max_ratio) line continued by the new step. Returns k, or
+    0 if not even the last step qualifies (same rule as pcmkit.solve._extrapolation_weights).
+    """
+    n, m = cs.shape
+    if n < 2:
+        return 0
+    dn = np.empty(m)
+    l_new = 0.0
+    for j in range(m):
+        dn[j] = c_new[j] - cs[n - 1, j]
+        l_new += dn[j] * dn[j]
+    l_new = np.sqrt(l_new)
+    if l_new == 0.0:
+        return 0
+    pos = np.zeros(order + 1)  # newest first; the target is at +l_new
+    npos = 1
+    prev = dn.copy()
+    prev_l = l_new
+    d = np.empty(m)
+    for k in range(n - 1, 0, -1):
+        if npos > order:
+            break
+        ln = 0.0
+        dot = 0.0
+        for j in range(m):
+            d[j] = cs[k, j] - cs[k - 1, j]
+            ln += d[j] * d[j]
+            dot += d[j] * prev[j]
+        ln = np.sqrt(ln)
+        if ln == 0.0:
+            break
+        cos = dot / (ln * prev_l)
+        ratio = prev_l / ln
+        if cos < min_cos or ratio < 1.0 / max_ratio or ratio > max_ratio:
+            break
+        pos[npos] = pos[npos - 1] - ln
+        npos += 1
+        prev[:] = d
+        prev_l = ln
+    if npos < 2:
+        return 0
+    for a in range(npos):
+        ta = pos[npos - 1 - a]
+        wa = 1.0
+        for b in range(npos):
+            if b != a:
+                tb = pos[npos - 1 - b]
+                wa *= (l_new - tb) / (ta - tb)
+        w[a] = wa
+    return npos

@@ -344,3 +344,31 @@ def predict_state(w, H, nodes, position, R, inputs):
         A = 1.5 * A - 0.5 * A @ A.T @ A
     R[:] = A
     inputs[:] = v[n + 12:]
+
+
+def extrapolation_weights(cs, c_new, order, min_cos, max_ratio, w):
+    """Lagrange weights along the straight tail of cs (see the kernel of the same name)."""
+    d_new = c_new - cs[-1]
+    l_new = float(np.linalg.norm(d_new))
+    if len(cs) < 2 or l_new == 0.0:
+        return 0
+    pos, prev, prev_l = [0.0], d_new, l_new
+    for k in range(len(cs) - 1, 0, -1):
+        if len(pos) > order:
+            break
+        d = cs[k] - cs[k - 1]
+        ln = float(np.linalg.norm(d))
+        if ln == 0.0:
+            break
+        ratio = prev_l / ln
+        if float(d @ prev) / (ln * prev_l) < min_cos or not 1 / max_ratio <= ratio <= max_ratio:
+            break
+        pos.append(pos[-1] - ln)
+        prev, prev_l = d, ln
+    if len(pos) < 2:
+        return 0
+    ts = np.array(pos[::-1])
+    for a in range(len(ts)):
+        others = np.delete(ts, a)
+        w[a] = np.prod((l_new - others) / (ts[a] - others))
+    return len(ts)
