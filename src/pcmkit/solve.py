@@ -61,13 +61,19 @@ MAX_ROTATION_STEP = 0.2  # rad of platform rotation per Newton iteration
 CHORD_CONTRACTION = 0.7  # chord steps contracting slower than this: refresh J (also when
                          # more than _kernels.CHORD_MAX_STEPS further chord steps would be needed)
 # Polynomial predictor (see _prepare): a warm solve that continues a chain of solves along a
-# nearly straight path starts from the Lagrange extrapolation of the chain's last (up to 4)
-# states. Residual of the start on keops-delta, FK in 1 mm steps of input 1 (scaled):
+# smooth path starts from the Lagrange extrapolation of the chain's last (up to
+# PREDICTOR_ORDER + 1) states. Residual of the start on keops-delta, FK in 1 mm steps of
+# input 1 (scaled):
 # Fz = 50 N: previous solution 7.1e-4, linear 6.4e-4, quadratic 1.8e-5, cubic 1.5e-6;
 # unloaded: 7.1e-4, 6.5e-6, 1.9e-7, 3.2e-9 (the linear secant alone, the only predictor before,
 # did not help under load: the path is strongly curved in the tension of nearly straight rods).
 USE_PREDICTOR = True
-PREDICTOR_ORDER = 3  # at most cubic extrapolation from the last 4 solves
+# Order of the extrapolation (at most; from the last PREDICTOR_ORDER + 1 solves). Warm 1 mm
+# paths, one run, order 3 / 4 / 5 / 6 (ms per solve): keops-delta 50 N FK 0.269 / 0.250 /
+# 0.254 / 0.249, IK on a circle 0.281 / 0.251 / 0.251 / 0.244 (start residual of the IK
+# prediction 1e-5 / - / 6e-8 for order 3 / - / 5), stewart-gough ICRA path 0.195 / 0.173 /
+# 0.191 / 0.202, keops-delta unloaded FK 0.148 / 0.152 / 0.161 / 0.164.
+PREDICTOR_ORDER = 4
 PREDICTOR_COSINE = 0.98  # extrapolate along the last steps only if the new one continues them
 # Under load even a Jacobian one step old does not contract (keops-delta, 50 N, 1 mm: the
 # spectral radius of J_old^-1 J - I is 0.8 and the first chord step from a good predicted start

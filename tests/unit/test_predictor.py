@@ -65,7 +65,7 @@ def test_predictor_saves_iterations_and_changes_no_result(keops, monkeypatch, fz
         # pose is ~3e-7 m, benchmarks/bench_solvers.py)
         np.testing.assert_allclose(a.position, b.position, atol=2e-8)
         np.testing.assert_allclose(a.quaternion, b.quaternion, atol=2e-8)
-    # from the 4th solve on the cubic predictor applies
+    # from the 4th solve on the polynomial (cubic or higher) predictor applies
     it_plain = sum(s.iterations for s in plain[4:])
     it_pred = sum(s.iterations for s in pred[4:])
     assert it_pred < 0.6 * it_plain, (it_pred, it_plain)
