@@ -492,8 +492,8 @@ def _remember_start(robot, start: SolverState, start_prob: _Problem | None,
     row = _pack_state(result_state)
     keep = PREDICTOR_ORDER
     if hist is not None:
-        cs = np.vstack((hist[0][-keep:], c_new))
-        H = np.vstack((hist[1][-keep:], row))
+        cs = np.concatenate((hist[0][-keep:], c_new[None, :]))
+        H = np.concatenate((hist[1][-keep:], row[None, :]))
     else:
         cs, H = c_new[None, :], row[None, :]
         if start_prob is not None:
@@ -564,16 +564,17 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
     units = _column_units(robot)[cols]
     nc = cols.shape[0]
     lin = st.lin if (st.lin is not None and st.lin.kind == prob.kind) else None
-    if lin is None:
-        Phi = np.zeros((lay.n_rods, lay.n_segments, 12, 13))
-        LU = np.zeros((nc, nc))
+    if lin is None or fresh_start:
+        # the first evaluation is a fresh one, which writes all of these
+        Phi = np.empty((lay.n_rods, lay.n_segments, 12, 13))
+        LU = np.empty((nc, nc))
         piv = np.zeros(nc, dtype=np.int64)
         valid = np.zeros(1, dtype=np.int64)
     else:
         Phi = lin.Phi.copy()
         LU = lin.lu[0].copy()
         piv = np.asarray(lin.lu[1], dtype=np.int64).copy()
-        valid = np.zeros(1, dtype=np.int64) if fresh_start else np.ones(1, dtype=np.int64)
+        valid = np.ones(1, dtype=np.int64)
     info = np.zeros(4)
     tips = np.zeros((lay.n_rods, 13))
     K.newton_solve(
@@ -588,7 +589,7 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
     code, its, njev, norm = int(info[0]), int(info[1]), int(info[2]), float(info[3])
     if not valid[0]:
         st.lin = None
-    elif njev > 0:
+    elif njev > 0 or lin is None:
         st.lin = _Linearization(prob.kind, Phi, (LU, piv))
     else:
         st.lin = lin
