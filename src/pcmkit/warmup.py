@@ -26,6 +26,13 @@ def warmup(verbose: bool = False) -> float:
     for name in builtin_designs():
         robot = load_design(name)
         home = robot.forward(robot.home_inputs)
+        # a short warm chain: the polynomial predictor's kernels
+        sol = home
+        for k in range(1, 7):
+            inputs = robot.home_inputs.copy()
+            inputs[0] += 1e-4 * k
+            sol = robot.forward(inputs, guess=sol)
+        _ = home.max_strain  # rod shapes and stresses
         if robot.design.principal == "pose":
             robot.inverse(home.position, orientation=home.quaternion, guess=home)
         else:
