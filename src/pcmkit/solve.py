@@ -37,7 +37,6 @@ integrated by the same RK4 stages as its state, so Newton converges quadraticall
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -243,6 +242,14 @@ def _column_units(robot) -> NDArray[np.float64]:
     if units is None:
         units = robot.__dict__["_solver_units"] = _column_units_of(robot)
     return units
+
+
+def _column_units_of_kind(robot, kind: str) -> NDArray[np.float64]:
+    """_column_units(robot)[_columns(robot, kind)], memoised."""
+    cache = robot.__dict__.setdefault("_solver_kind_units", {})
+    if kind not in cache:
+        cache[kind] = _column_units(robot)[_columns(robot, kind)]
+    return cache[kind]
 
 
 def _column_units_of(robot) -> NDArray[np.float64]:
@@ -541,8 +548,7 @@ def _newton(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: float,
         else:
             counts = (0, 0)
         if counts != (lin.chord_failures, lin.fresh_streak):
-            res.state.lin = dataclasses.replace(lin, chord_failures=counts[0],
-                                                fresh_streak=counts[1])
+            res.state.lin = _Linearization(lin.kind, lin.Phi, lin.lu, counts[0], counts[1])
     if res.converged:
         _remember_start(robot, st, start_prob, res.state)
     else:
@@ -561,7 +567,7 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
     """The compiled Newton loop (see _newton)."""
     lay = robot._layout
     cols = _columns(robot, prob.kind)
-    units = _column_units(robot)[cols]
+    units = _column_units_of_kind(robot, prob.kind)
     nc = cols.shape[0]
     lin = st.lin if (st.lin is not None and st.lin.kind == prob.kind) else None
     if lin is None or fresh_start:
@@ -594,8 +600,9 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
     else:
         st.lin = lin
     status, msg = _STATUS[code]
-    return _NewtonResult(st, code == K.ST_CONVERGED, status,
-                         msg.format(max_it=max_iterations, r=norm), its, norm, njev,
+    if code != K.ST_CONVERGED:
+        msg = msg.format(max_it=max_iterations, r=norm)
+    return _NewtonResult(st, code == K.ST_CONVERGED, status, msg, its, norm, njev,
                          tips if code == K.ST_CONVERGED else None)
 
 
@@ -702,7 +709,7 @@ def _vec3(name: str, v: ArrayLike | None) -> NDArray[np.float64]:
     if v is None:
         return np.zeros(3)
     a = np.asarray(v, dtype=float).reshape(-1)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
+    if a.shape != (3,) or not all(map(math.isfinite, a.tolist())):
         raise ValueError(f"{name} must be 3 finite numbers, got {v!r}")
     return a
 
@@ -776,7 +783,7 @@ def solve(robot, kind: str, inputs=None, position=None, orientation=None, force=
         if inputs is None:
             raise ValueError("forward kinematics needs inputs")
         inp = np.asarray(inputs, dtype=float).reshape(-1)
-        if inp.shape != (robot.n_inputs,) or not np.all(np.isfinite(inp)):
+        if inp.shape != (robot.n_inputs,) or not all(map(math.isfinite, inp.tolist())):
             raise ValueError(f"inputs must be {robot.n_inputs} finite numbers, got {inputs!r}")
         prob = _Problem("forward", inp, None, None, force_v, moment_v)
         if enforce_limits:

@@ -3,6 +3,8 @@ fresh-start rule of the Newton solver."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -92,10 +94,10 @@ def test_bad_prediction_falls_back_to_the_previous_solution(keops, monkeypatch):
 def test_fresh_start_rule():
     lin = S._Linearization("forward", np.zeros(1), (np.eye(1), np.zeros(1, dtype=int)))
     assert not lin.start_fresh()
-    assert not S.dataclasses.replace(lin, chord_failures=1).start_fresh()
-    two = S.dataclasses.replace(lin, chord_failures=2)
+    assert not dataclasses.replace(lin, chord_failures=1).start_fresh()
+    two = dataclasses.replace(lin, chord_failures=2)
     assert two.start_fresh()
-    assert not S.dataclasses.replace(two, fresh_streak=S.FRESH_RETRY).start_fresh()
+    assert not dataclasses.replace(two, fresh_streak=S.FRESH_RETRY).start_fresh()
 
 
 def test_fresh_start_rule_under_load(keops, monkeypatch):
