@@ -135,3 +135,171 @@ def test_sensitivities_refuse_a_failed_solution():
     bad = robot.forward([0.9, 0.3, 0.3])
     with pytest.raises(ValueError, match="converged"):
         sensitivities(robot, bad)
+
+
+# ---- the cheap evaluation path (one kernel call, one LU, the IK direction from the FK one)
+
+DESIGNS = ("keops-delta", "rotational-delta", "stewart-gough")
+
+
+@pytest.fixture(scope="module", params=DESIGNS)
+def solutions(request):
+    """An FK and an IK solution of a design, under load."""
+    robot = pcmkit.load_design(request.param)
+    force = [2.0, -1.0, 40.0 if request.param == "keops-delta" else 5.0]
+    fk = robot.forward(robot.home_inputs + 0.01 * np.arange(robot.n_inputs) / robot.n_inputs,
+                       force=force)
+    assert fk.converged, fk.message
+    kw = {"orientation": fk.rotation_matrix} if robot.design.principal == "pose" else {}
+    ik = robot.inverse(fk.position + [0.004, -0.003, 0.002], force=force, guess=fk, **kw)
+    assert ik.converged, ik.message
+    return robot, (fk, ik)
+
+
+def test_linearize_is_the_solvers_exact_evaluation(solutions, monkeypatch):
+    """jacobian._linearize calls the kernel itself: it must leave what solve._evaluate
+    (jac=True, exact) leaves in the solver workspace (guards against the two drifting), and
+    its uninitialised buffers must be written in full (they start as NaN here)."""
+    from pcmkit import solve as S
+    from pcmkit.analysis import jacobian as Jm
+
+    robot, sols = solutions
+    empty = np.empty
+    for sol in sols:
+        monkeypatch.setattr(np, "empty", lambda shape, *a, **k: np.full(shape, np.nan))
+        J, Phi = Jm._linearize(robot, sol)
+        monkeypatch.setattr(np, "empty", empty)
+        ws = S._Workspace(robot)
+        prob = S._Problem(sol.kind, sol.inputs, sol.position, sol.rotation_matrix, sol.force,
+                          sol.moment)
+        assert S._evaluate(robot, sol.state.copy(), prob, ws, jac=True) is not None
+        np.testing.assert_array_equal(J, ws.J)
+        np.testing.assert_array_equal(Phi, ws.Phi)
+
+
+def _direct(robot, sol):
+    """The sensitivities the long way: both solver Jacobians, each solved on its own."""
+    from pcmkit import solve as S
+    from pcmkit.analysis import jacobian as Jm
+
+    J, _ = Jm._linearize(robot, sol)
+    units = S._column_units(robot)
+    Nz, n = robot._layout.n_z, robot.n_inputs
+    cols, icol = S._columns(robot, "forward"), S._columns(robot, "inverse")
+    A, Ai = J[:, cols] * units[cols], J[:, icol] * units[icol]
+    B_w = np.zeros((Nz + 6, 6))
+    B_w[Nz:Nz + 3, :3] = -np.eye(3)
+    B_w[Nz + 3:, 3:] = -np.eye(3) / robot._layout.Ls
+    X = -np.linalg.solve(A, np.hstack([J[:, Nz + 6:], B_w])) * units[cols][:, None]
+    pose = robot.design.principal == "pose"
+    Y = -np.linalg.solve(Ai, J[:, Nz:Nz + (6 if pose else 3)]) * units[icol][:, None]
+    return {"dpose_dinputs": X[Nz:Nz + 6, :n], "compliance": X[Nz:Nz + 6, n:],
+            "dinputs_dpose": Y[-n:], "dparasitic_dposition": None if pose else Y[Nz:Nz + 3],
+            "fk_det_sign": int(np.linalg.slogdet(A)[0]),
+            "ik_det_sign": int(np.linalg.slogdet(Ai)[0]), "A": A, "Ai": Ai}
+
+
+def test_sensitivities_equal_the_direct_solves_to_rounding(solutions):
+    robot, sols = solutions
+    for sol in sols:
+        sens, ref = sensitivities(robot, sol), _direct(robot, sol)
+        np.testing.assert_array_equal(np.vstack([sens.J_T, sens.J_w]), ref["dpose_dinputs"])
+        np.testing.assert_array_equal(sens.compliance, ref["compliance"])
+        # the IK direction from the FK one: d(inputs)/d(principal pose) = T_P^-1
+        assert _rel(sens.dinputs_dpose, ref["dinputs_dpose"]) < 1e-12
+        if ref["dparasitic_dposition"] is None:
+            assert sens.dparasitic_dposition is None
+        else:
+            assert _rel(sens.dparasitic_dposition, ref["dparasitic_dposition"]) < 1e-12
+        assert _rel(sens.stiffness, np.linalg.inv(ref["compliance"])) < 1e-12
+        # quaternion rates: 1/2 [0, w] (x) e per column
+        e = sol.quaternion
+        w = sens.J_w
+        dq = 0.5 * np.stack([[-w[:, j] @ e[1:],
+                              w[0, j] * e[0] + w[1, j] * e[3] - w[2, j] * e[2],
+                              w[1, j] * e[0] + w[2, j] * e[1] - w[0, j] * e[3],
+                              w[2, j] * e[0] + w[0, j] * e[2] - w[1, j] * e[1]]
+                             for j in range(robot.n_inputs)], axis=1)
+        np.testing.assert_allclose(sens.dquaternion_dinputs, dq, rtol=0, atol=1e-15)
+
+
+def test_singularity_measures_are_those_of_both_solver_jacobians(solutions):
+    """Signs from the LU of each matrix, singular values from their SVDs (the IK sign is
+    derived from the FK one, the workspace path's FK sign from the IK one)."""
+    from pcmkit.analysis.jacobian import singularity_and_linearization
+
+    robot, sols = solutions
+    for sol in sols:
+        m, ref = sensitivities(robot, sol).singularity, _direct(robot, sol)
+        assert m.fk_det_sign == ref["fk_det_sign"] and m.ik_det_sign == ref["ik_det_sign"]
+        for prefix, M in (("fk", ref["A"]), ("ik", ref["Ai"])):
+            sv = np.linalg.svd(M, compute_uv=False)
+            assert getattr(m, f"{prefix}_min_singular_value") == sv[-1]
+            assert getattr(m, f"{prefix}_condition_number") == sv[0] / sv[-1]
+        if sol.kind == "inverse":
+            w, lin = singularity_and_linearization(robot, sol)
+            assert lin is not None
+            assert w.fk_det_sign == ref["fk_det_sign"] and w.ik_det_sign == ref["ik_det_sign"]
+            for name in ("fk_min_singular_value", "fk_condition_number",
+                         "ik_min_singular_value", "ik_condition_number", "JT_condition_number"):
+                assert getattr(w, name) == getattr(m, name), name
+            np.testing.assert_array_equal(w.JT_singular_values, m.JT_singular_values)
+
+
+def test_ik_sign_relation_follows_a_flipped_determinant():
+    """The derived IK sign is not a constant: mirroring one input column flips det(A_ik)
+    and det(T_P) together, the FK determinant stays."""
+    from pcmkit.analysis import jacobian as Jm
+
+    robot = pcmkit.load_design("keops-delta")
+    sol = robot.forward([0.3, 0.31, 0.29], force=[0, 0, 20.0])
+    sens = sensitivities(robot, sol)
+    J, c = sens._jacobians[1], sens._jacobians[2]
+    J2 = J.copy()
+    J2[:, c.nr] *= -1.0  # d/d(input 0) mirrored
+    A = J[:, :c.nr] * c.u_fk
+    s_fk = int(np.linalg.slogdet(A)[0])
+    for M in (J, J2):
+        T = -np.linalg.solve(A, M[:, c.nr:])[c.Nz:c.Nz + 3] * c.u_pose[:3]
+        s_ik = int(np.linalg.slogdet(M[:, c.icol] * c.u_ik)[0])
+        assert s_ik == s_fk * c.ik_fk_sign * int(np.linalg.slogdet(T)[0])
+    assert Jm._permutation_sign(np.array([1, 0, 2])) == -1
+    assert Jm._permutation_sign(np.array([1, 2, 0])) == 1
+    assert Jm._permutation_sign(np.arange(5)) == 1
+
+
+def test_singular_compliance_gives_infinite_stiffness(monkeypatch):
+    """The fallback when the compliance cannot be inverted (the one LAPACK inverse of
+    diag(T_P, compliance) fails): the IK direction alone, the stiffness infinite."""
+    robot = pcmkit.load_design("keops-delta")
+    sol = robot.forward([0.3, 0.3, 0.3])
+    ref = sensitivities(robot, sol)
+    inv = np.linalg.inv
+
+    def failing(M):
+        if M.shape == (9, 9):
+            raise np.linalg.LinAlgError("Singular matrix")
+        return inv(M)
+
+    monkeypatch.setattr(np.linalg, "inv", failing)
+    sens = sensitivities(robot, sol)
+    assert np.all(np.isinf(sens.stiffness))
+    assert _rel(sens.dinputs_dpose, ref.dinputs_dpose) < 1e-14
+
+
+def test_lu_det_sign_is_the_determinants_sign():
+    from pcmkit.analysis.jacobian import _lu_det_sign
+    from pcmkit.rod import _kernels as K
+
+    rng = np.random.default_rng(7)
+    signs = set()
+    for _ in range(50):
+        A = rng.standard_normal((9, 9))
+        lu, piv = A.copy(), np.zeros(9, dtype=np.int64)
+        assert K.lu_factor(lu, piv)
+        s = _lu_det_sign(lu, piv)
+        assert s == int(np.linalg.slogdet(A)[0])
+        signs.add(s)
+    assert signs == {-1, 1}
+    lu[4, 4] = 0.0
+    assert _lu_det_sign(lu, piv) == 0

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..rod import _kernels as _K
 from ..solution import Solution
-from ..solve import _column_units, _columns, _evaluate, _Problem, _Workspace
+from ..solve import _column_units, _columns
 
 __all__ = ["SingularityMeasures", "Sensitivities", "sensitivities", "singularity_measures",
            "singularity_and_linearization"]
@@ -94,13 +95,19 @@ class Sensitivities:
     dparasitic_dposition: NDArray[np.float64] | None
     compliance: NDArray[np.float64]
     stiffness: NDArray[np.float64]
-    _jacobians: Any = field(repr=False, compare=False, default=None)  # (A_fk, A_ik, kind)
+    _jacobians: Any = field(repr=False, compare=False, default=None)  # (A_fk, J, _Constants, kind)
 
     @cached_property
     def singularity(self) -> SingularityMeasures:
         """Singularity measures of the solver Jacobians at this solution."""
-        A, Ai, kind = self._jacobians
-        fk, ik = _measures(A), _measures(Ai)
+        A, J, c, kind = self._jacobians
+        sign = int(np.linalg.slogdet(A)[0])
+        T_P = self.J_T if c.n_principal == 3 else np.concatenate([self.J_T, self.J_w])
+        # the IK sign from the FK one (see _ik_fk_sign): a 3x3 or 6x6 instead of a second
+        # (Nz+6)-square determinant
+        fk = (sign, *_sv_measures(A))
+        ik = (sign * c.ik_fk_sign * int(np.linalg.slogdet(T_P)[0]),
+              *_sv_measures(J[:, c.icol] * c.u_ik))
         mine = fk if kind == "forward" else ik
         svT = np.linalg.svd(self.J_T, compute_uv=False)
         return SingularityMeasures(
@@ -122,35 +129,128 @@ class Sensitivities:
         return out
 
 
-def _full_jacobian(robot, sol: Solution, with_phi: bool = False):
-    """The full Jacobian [z, p_P, phi_P, inputs] at the solution and its column units
-    (with ``with_phi`` also the segment transition matrices of the same evaluation)."""
+def _check(robot, sol: Solution) -> None:
+    """Refuse a solution the sensitivities cannot be computed at."""
     if not sol.converged or sol.state is None:
         raise ValueError(f"sensitivities need a converged solution (status {sol.status!r}: "
                          f"{sol.message})")
     if sol.state.layout_key != robot._layout.key or sol.design_name != robot.name:
         raise ValueError("the solution does not belong to this robot (design or discretisation "
                          "differ)")
-    ws = _Workspace(robot)
-    prob = _Problem(sol.kind, sol.inputs, sol.position, sol.rotation_matrix, sol.force,
-                    sol.moment)
-    ev = _evaluate(robot, sol.state.copy(), prob, ws, jac=True)
-    if ev is None:  # pragma: no cover - a converged state always has positive rod lengths
+
+
+def _linearize(robot, sol: Solution) -> tuple[NDArray, NDArray]:
+    """The exact full Jacobian [z, p_P, phi_P, inputs] at a converged solution, and the
+    segment transition matrices of the same evaluation.
+
+    What ``solve._evaluate(robot, sol.state.copy(), problem, ws, jac=True)`` leaves in
+    ``ws.J`` and ``ws.Phi`` (tests/analysis/test_jacobian.py checks they are equal), without
+    the solver workspace, the residual norms and the merit: one call of the kernel.
+    """
+    _check(robot, sol)
+    lay = robot._layout
+    c = _constants(robot)
+    st = sol.state
+    pos, dpos, length, dlength = robot.base_frames(st.inputs)
+    if not length.min() > 0:  # pragma: no cover - (False for NaN too)
         raise ValueError("the solution's rod lengths are not positive")
-    if with_phi:
-        return ws.J.copy(), _column_units(robot), ws.Phi.copy()
-    return ws.J.copy(), _column_units(robot)
+    nodes = st.nodes.copy()
+    nodes[:, 0, 0:3] = pos
+    nodes[:, 0, 3:7] = lay.base_q
+    N, S, nr = lay.n_rods, lay.n_segments, c.nr
+    J = np.empty((nr, nr + c.n))  # zeroed by the kernel in MODE_FRESH
+    Phi = np.empty((N, S, 12, 13))  # every segment written in MODE_FRESH
+    robot._kern.robot_linearize(
+        nodes, length / S, dlength / S, lay.n_steps, lay.n_steps, lay.prm, lay.rod_input,
+        dpos, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
+        st.position, st.rotation, sol.force + lay.gravity_force, sol.moment, lay.Ls, c.n,
+        _K.MODE_FRESH, np.empty(nr), np.empty((N, max(S - 1, 0), 12)), J, Phi,
+        np.empty((N, 13)),
+    )
+    return J, Phi
 
 
-def _measures(A: NDArray) -> tuple[int, float, float]:
-    sign, _ = np.linalg.slogdet(A)
-    sv = np.linalg.svd(A, compute_uv=False)
-    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
-    return int(sign), float(sv[-1]), cond
+@dataclass(frozen=True)
+class _Constants:
+    """Per-robot constants of the sensitivity computation (memoised on the robot)."""
+
+    nr: int                 # residual rows = FK unknowns (z, p_P, phi_P: the first nr columns)
+    Nz: int
+    n: int
+    u_fk: NDArray           # (nr,) units of the FK columns
+    u_pose: NDArray         # (6, 1) units of the pose rows of the FK unknowns
+    B_w: NDArray            # (nr, 6) d(residual)/d(wrench)
+    icol: NDArray           # IK columns
+    u_ik: NDArray           # (len(icol),) their units
+    n_principal: int        # 3 (position-principal) or 6 (pose-principal)
+    ik_fk_sign: int         # sign(det A_ik) = ik_fk_sign * sign(det A_fk) * sign(det T_P)
+
+
+def _permutation_sign(perm: NDArray) -> int:
+    seen = np.zeros(len(perm), dtype=bool)
+    sign = 1
+    for i in range(len(perm)):
+        j, length = i, 0
+        while not seen[j]:
+            seen[j] = True
+            j = perm[j]
+            length += 1
+        if length and length % 2 == 0:
+            sign = -sign
+    return sign
+
+
+def _ik_fk_sign(icol: NDArray, nr: int, k: int) -> int:
+    """sign(det A_ik) / (sign(det A_fk) sign(det T_P)) for the scaled solver Jacobians.
+
+    A_fk^-1 A_ik has the unit column e_c for every IK column c the FK system shares, and
+    A_fk^-1 dg/d(input_m) u_m for input m, whose rows at the k principal pose unknowns (the
+    FK unknowns the IK system does not have) are -T_P[:, m] u_m / u_pose. Moving column j
+    to row perm[j] (c, or the m-th principal slot) makes it block triangular, so
+    det(A_ik) = det(A_fk) sgn(perm) (-1)^k det(T_P) times positive unit factors.
+    """
+    shared = icol[icol < nr]
+    missing = np.setdiff1d(np.arange(nr), shared)
+    assert len(missing) == k == len(icol) - len(shared)
+    perm = icol.copy()
+    perm[icol >= nr] = missing
+    return _permutation_sign(perm) * (-1) ** k
+
+
+def _constants(robot) -> _Constants:
+    c = robot.__dict__.get("_sensitivity_constants")
+    if c is None:
+        lay = robot._layout
+        Nz, n = lay.n_z, robot.n_inputs
+        nr = Nz + 6
+        units = _column_units(robot)
+        fk = _columns(robot, "forward")
+        assert np.array_equal(fk, np.arange(nr))  # FK unknowns: the first nr columns
+        B_w = np.zeros((nr, 6))
+        B_w[Nz:Nz + 3, 0:3] = -np.eye(3)            # force balance: sum n - F
+        B_w[Nz + 3:Nz + 6, 3:6] = -np.eye(3) / lay.Ls  # moment balance: (... - M) / Ls
+        icol = _columns(robot, "inverse")
+        k = 3 if robot.design.principal == "position" else 6
+        c = robot.__dict__["_sensitivity_constants"] = _Constants(
+            nr=nr, Nz=Nz, n=n, u_fk=units[:nr].copy(), u_pose=units[Nz:nr, None].copy(),
+            B_w=B_w, icol=icol, u_ik=units[icol],
+            n_principal=k, ik_fk_sign=_ik_fk_sign(icol, nr, k))
+    return c
+
+
+# [0, w] (x) e = G(e) w, with G(e) = _QUAT_SIGN * e[_QUAT_INDEX] (see _omega_quat)
+_QUAT_INDEX = np.array([[1, 2, 3], [0, 3, 2], [3, 0, 1], [2, 1, 0]])
+_QUAT_SIGN = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, -1.0], [-1.0, 1.0, 1.0],
+                       [1.0, -1.0, 1.0]])
 
 
 def sensitivities(robot, sol: Solution) -> Sensitivities:
     """Exact Jacobians, compliance and singularity measures at a converged solution.
+
+    One exact Jacobian and one LU factorisation (of the FK solver Jacobian, with the input
+    and wrench columns as right-hand sides); the IK direction follows from the FK one on the
+    same equilibrium manifold (d(inputs)/d(principal pose) is the inverse of the principal
+    rows of d(pose)/d(inputs)), the stiffness is the inverse of the compliance.
 
     Parameters
     ----------
@@ -173,51 +273,49 @@ def sensitivities(robot, sol: Solution) -> Sensitivities:
     >>> bool(abs(sens.J_w[2]).max() < 1e-9)   # symmetric home: inputs do not twist about z
     True
     """
-    J, units = _full_jacobian(robot, sol)
-    lay = robot._layout
-    Nz, n = lay.n_z, robot.n_inputs
-    nr = J.shape[0]
-    # ---- FK system: unknowns z, p_P, phi_P; parameters inputs and wrench
-    cols = _columns(robot, "forward")
-    A = J[:, cols] * units[cols]
-    B_in = J[:, Nz + 6:]
-    B_w = np.zeros((nr, 6))
-    B_w[Nz:Nz + 3, 0:3] = -np.eye(3)            # force balance: sum n - F
-    B_w[Nz + 3:Nz + 6, 3:6] = -np.eye(3) / lay.Ls  # moment balance: (... - M) / Ls
-    # (numpy's gesv: scipy's lu_solve was slow here for a few right-hand sides)
-    X = -np.linalg.solve(A, np.hstack([B_in, B_w]))
-    X *= units[cols][:, None]
-    dpose_din = X[Nz:Nz + 6, :n]
-    compliance = X[Nz:Nz + 6, n:]
+    J, _ = _linearize(robot, sol)
+    c = _constants(robot)
+    nr, Nz, n = c.nr, c.Nz, c.n
+    # ---- FK system: unknowns z, p_P, phi_P (the first nr columns); parameters inputs, wrench.
+    # In the solver's scaled columns (as it factorises them; unscaled columns would change
+    # the rounding: 1e-10 relative on keops-delta at 50 N). numpy's gesv: scipy's lu_solve
+    # was slow here for a few right-hand sides, and its second OpenBLAS slowed the compiled
+    # solver down.
+    A = J[:, :nr] * c.u_fk
+    X = np.linalg.solve(A, np.concatenate([J[:, nr:], c.B_w], axis=1))
+    P = X[Nz:nr] * -c.u_pose                # d(pose)/d(inputs, wrench), SI
+    dpose_din = P[:, :n]
+    compliance = P[:, n:]
     J_T, J_w = dpose_din[:3], dpose_din[3:]
-    e = sol.quaternion
-    dq = 0.5 * np.stack([_omega_quat(J_w[:, j], e) for j in range(n)], axis=1)
-    # ---- IK system: unknowns z, (phi_P,) inputs; parameters the principal pose
-    icol = _columns(robot, "inverse")
-    Ai = J[:, icol] * units[icol]
-    if robot.design.principal == "position":
-        Bp = J[:, Nz:Nz + 3]
-    else:
-        Bp = J[:, Nz:Nz + 6]
-    Y = -np.linalg.solve(Ai, Bp) * units[icol][:, None]
-    din_dpose = Y[-n:]
-    dpar = Y[Nz:Nz + 3] if robot.design.principal == "position" else None
+    dq = 0.5 * ((_QUAT_SIGN * sol.quaternion[_QUAT_INDEX]) @ J_w)
+    # ---- IK direction on the same manifold: with the principal pose fixed, d(inputs) =
+    # T_P^-1 d(principal), the other pose components follow with the FK rows
+    k = c.n_principal
+    T_P = dpose_din[:k]
+    # both inverses in one LAPACK call: of the block-diagonal diag(T_P, compliance) (the
+    # partial pivoting stays inside each block, the zero blocks add exact zeros)
+    M = np.zeros((k + 6, k + 6))
+    M[:k, :k] = T_P
+    M[k:, k:] = compliance
     try:
-        stiffness = np.linalg.inv(compliance)
+        Minv = np.linalg.inv(M)
+        din_dpose, stiffness = Minv[:k, :k], Minv[k:, k:]
     except np.linalg.LinAlgError:
+        din_dpose = np.linalg.inv(T_P)  # raises if the IK Jacobian is singular
         stiffness = np.full((6, 6), np.inf)
+    dpar = J_w @ din_dpose if k == 3 else None
     return Sensitivities(J_T=J_T, J_w=J_w, dquaternion_dinputs=dq, dinputs_dpose=din_dpose,
                          dparasitic_dposition=dpar, compliance=compliance, stiffness=stiffness,
-                         _jacobians=(A, Ai, sol.kind))
+                         _jacobians=(A, J, c, sol.kind))
 
 
 def _lu_det_sign(lu: NDArray, piv: NDArray) -> int:
     """Sign of det(A) from its LAPACK LU factorisation (0 if a pivot is zero)."""
-    d = np.diag(lu)
-    if np.any(d == 0):
+    sign = float(np.sign(lu.diagonal()).prod())  # 0.0 if a pivot is zero
+    if sign == 0.0:
         return 0
-    neg = int(np.count_nonzero(d < 0)) + int(np.count_nonzero(piv != np.arange(len(piv))))
-    return -1 if neg % 2 else 1
+    swaps = int(np.count_nonzero(piv != np.arange(len(piv))))
+    return -int(sign) if swaps % 2 else int(sign)
 
 
 def _sv_measures(A: NDArray) -> tuple[float, float]:
@@ -262,28 +360,30 @@ def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeas
     >>> bool(np.allclose(meas.JT_singular_values, ref.JT_singular_values, rtol=1e-9))
     True
     """
-    from ..rod import _kernels as K
     from ..solve import _Linearization
 
     if sol.kind != "inverse":
         raise ValueError(f"an IK solution is needed, got a {sol.kind!r} one")
-    J, units, Phi = _full_jacobian(robot, sol, with_phi=True)
-    Nz, n = robot._layout.n_z, robot.n_inputs
-    cols = _columns(robot, "forward")
-    A = J[:, cols] * units[cols]
-    icol = _columns(robot, "inverse")
-    Ai = J[:, icol] * units[icol]
-    # J_T: the position rows of -A^-1 dg/d(inputs), as in sensitivities (without the wrench)
-    J_T = -np.linalg.solve(A, J[:, Nz + 6:])[Nz:Nz + 3, :n] * units[cols][Nz:Nz + 3, None]
+    J, Phi = _linearize(robot, sol)
+    c = _constants(robot)
+    nr, Nz, k = c.nr, c.Nz, c.n_principal
+    A = J[:, :nr] * c.u_fk
+    Ai = J[:, c.icol] * c.u_ik
+    # d(pose)/d(inputs): the pose rows of -A^-1 dg/d(inputs), as in sensitivities (without
+    # the wrench columns)
+    T = np.linalg.solve(A, J[:, nr:])[Nz:nr] * -c.u_pose
+    J_T = T[:3]
     # the IK Jacobian factorised by the solver's own compiled LU (what its Newton loop would
     # store); numpy for the rest, as sensitivities (scipy's LAPACK brings a second
     # multi-threaded OpenBLAS whose idle threads slowed the compiled solver down)
-    lu_ik = np.array(Ai, dtype=float, order="C")
+    lu_ik = Ai.copy()
     piv_ik = np.zeros(len(lu_ik), dtype=np.int64)
-    regular = bool(K.lu_factor(lu_ik, piv_ik))
-    fk = (int(np.linalg.slogdet(A)[0]), *_sv_measures(A))
-    ik = ((_lu_det_sign(lu_ik, piv_ik) if regular else int(np.linalg.slogdet(Ai)[0])),
-          *_sv_measures(Ai))
+    regular = bool(_K.lu_factor(lu_ik, piv_ik))
+    ik_sign = _lu_det_sign(lu_ik, piv_ik) if regular else int(np.linalg.slogdet(Ai)[0])
+    # the FK sign from the IK one and T_P (see _ik_fk_sign) instead of a second
+    # (Nz+6)-square determinant
+    fk = (ik_sign * c.ik_fk_sign * int(np.linalg.slogdet(T[:k])[0]), *_sv_measures(A))
+    ik = (ik_sign, *_sv_measures(Ai))
     if ik[0] == 0:
         raise np.linalg.LinAlgError("Singular matrix")  # as sensitivities' solve raises
     svT = np.linalg.svd(J_T, compute_uv=False)
