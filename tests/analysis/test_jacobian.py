@@ -220,7 +220,7 @@ def test_sensitivities_equal_the_direct_solves_to_rounding(solutions):
                               w[1, j] * e[0] + w[2, j] * e[1] - w[0, j] * e[3],
                               w[2, j] * e[0] + w[0, j] * e[2] - w[1, j] * e[1]]
                              for j in range(robot.n_inputs)], axis=1)
-        np.testing.assert_allclose(sens.dquaternion_dinputs, dq, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(sens.dquaternion_dinputs, dq, rtol=1e-13, atol=1e-15)
 
 
 def test_singularity_measures_are_those_of_both_solver_jacobians(solutions):

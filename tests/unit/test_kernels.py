@@ -233,3 +233,25 @@ def test_extrapolation_weights_match_reference():
     w = np.zeros(4)
     assert K.extrapolation_weights(corner, np.array([2.0, 0.0]), 3, 0.98, 2.0, w) == 2
     assert K.extrapolation_weights(uneven, np.array([3.0, 0.0]), 3, 0.98, 2.0, w) == 3
+
+
+@pytest.mark.parametrize("model", ["kirchhoff", "cosserat"])
+def test_transition_without_distributed_load_uses_rotation_symmetry(model):
+    """Without self-weight the rotation columns are formed from the force and moment columns
+    (rigid-rotation symmetry of the RK4 map); they must equal the integrated ones of the
+    reference, for interior segments (all columns) and first segments (c0 = 3)."""
+    prm = rod_parameters(EI, GJ, EA, 0.38 * EA, (0.0, 0.0, 0.0), model)
+    for _ in range(5):
+        y0 = _random_state()
+        yk, Pk = np.empty(13), np.empty((12, 13))
+        yr, Pr = np.empty(13), np.empty((12, 13))
+        K.integrate_with_transition(y0, 0.2, 20, prm, yk, Pk)
+        REF.integrate_with_transition(y0, 0.2, 20, prm, yr, Pr)
+        np.testing.assert_allclose(yk, yr, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(Pk, Pr, rtol=1e-9, atol=1e-11 * np.abs(Pr).max())
+        # a first segment: the clamp's orientation is given, its columns are zero
+        Pc = np.empty((12, 13))
+        K._transition(y0, 0.2, 20, prm, yk, Pc, 3, 9)
+        assert not Pc[:, 3:6].any()
+        np.testing.assert_allclose(Pc[:, 6:12], Pr[:, 6:12], rtol=1e-9,
+                                   atol=1e-11 * np.abs(Pr).max())

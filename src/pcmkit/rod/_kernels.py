@@ -462,6 +462,14 @@ def _transition(y0, length, nsteps, prm, y_end, Phi, c0, c1):
     Columns: 0-2 dtheta, 3-5 dn, 6-8 dm, 9 dlength. A rod's first segment starts at the
     clamp, whose orientation is given (c0 = 3), and the length column is only needed for
     rod-feed actuators (c1 = 10): skipped columns of Phi are zero.
+
+    Without a distributed load (f = 0) the rod equations, and their RK4 map exactly, commute
+    with a rigid rotation about the segment's start. A body rotation dtheta of the start is
+    such a rotation (omega = R0 dtheta) less the rotation of the start's n and m, so its
+    columns follow from the dn and dm columns in closed form:
+    Phi dtheta_j = [omega x (p1 - p0), R1^T omega, omega x n1, omega x m1]
+    - Phi_dn (omega x n0) - Phi_dm (omega x m0). Only 6 (+ length) columns are integrated then
+    (the tangent cost falls by a third; equal to the integrated columns to ~1e-15).
     """
     NC = 10  # tangent columns: dtheta (3), dn (3), dm (3), dlength (1)
     LCOL = 9
@@ -486,20 +494,22 @@ def _transition(y0, length, nsteps, prm, y_end, Phi, c0, c1):
     Wt = W.copy()
     h2 = 0.5 * h
     h6 = h / 6.0
+    rigid = c0 == 0 and prm[6] == 0.0 and prm[7] == 0.0 and prm[8] == 0.0
+    ci = 3 if rigid else c0  # first integrated column
     for _ in range(nsteps):
-        _stage(y, W, c0, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 0)
+        _stage(y, W, ci, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 0)
         for r in range(N_STATE):
             acc[r] = k[r]
             yt[r] = y[r] + h2 * k[r]
-        _stage(yt, Wt, c0, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 1)
+        _stage(yt, Wt, ci, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 1)
         for r in range(N_STATE):
             acc[r] += 2.0 * k[r]
             yt[r] = y[r] + h2 * k[r]
-        _stage(yt, Wt, c0, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h, 1)
+        _stage(yt, Wt, ci, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h, 1)
         for r in range(N_STATE):
             acc[r] += 2.0 * k[r]
             yt[r] = y[r] + h * k[r]
-        _stage(yt, Wt, c0, c1, prm, inv_len, LCOL, k, W, W, Acc, h6, 2)
+        _stage(yt, Wt, ci, c1, prm, inv_len, LCOL, k, W, W, Acc, h6, 2)
         for r in range(N_STATE):
             y[r] += h6 * (acc[r] + k[r])
     y_end[:] = y
@@ -512,7 +522,7 @@ def _transition(y0, length, nsteps, prm, y_end, Phi, c0, c1):
     Phi[:, :] = 0.0
     for a in range(3):
         Phi[a, a] = 1.0
-    for j in range(c0, c1):
+    for j in range(ci, c1):
         col = 3 + j if j < 9 else 12
         for a in range(3):
             Phi[a, col] = W[a, j]
@@ -522,6 +532,44 @@ def _transition(y0, length, nsteps, prm, y_end, Phi, c0, c1):
         Phi[3, col] = 2.0 * t[1]
         Phi[4, col] = 2.0 * t[2]
         Phi[5, col] = 2.0 * t[3]
+    if rigid:
+        _rigid_rotation_columns(y0, y, Phi)
+
+
+@njit(**_JIT)
+def _rigid_rotation_columns(y0, y1, Phi):
+    """Phi[:, 3:6] (body rotation of a segment's start) from its dn and dm columns, for
+    f = 0 (see _transition)."""
+    R0 = np.empty((3, 3))
+    R1 = np.empty((3, 3))
+    quat_to_rot(y0[3:7], R0)
+    quat_to_rot(y1[3:7], R1)
+    om = np.empty(3)
+    a = np.empty(3)
+    b = np.empty(3)
+    for j in range(3):
+        for r in range(3):
+            om[r] = R0[r, j]  # omega = R0 e_j
+        cross(om, y0[7:10], a)   # omega x n0
+        cross(om, y0[10:13], b)  # omega x m0
+        col = 3 + j
+        for r in range(N_XI):
+            s = 0.0
+            for c in range(3):
+                s -= Phi[r, 6 + c] * a[c] + Phi[r, 9 + c] * b[c]
+            Phi[r, col] = s
+        d = np.empty(3)
+        for r in range(3):
+            d[r] = y1[r] - y0[r]
+        cross(om, d, a)
+        for r in range(3):
+            Phi[r, col] += a[r]
+            Phi[3 + r, col] += R1[0, r] * om[0] + R1[1, r] * om[1] + R1[2, r] * om[2]
+        cross(om, y1[7:10], a)
+        cross(om, y1[10:13], b)
+        for r in range(3):
+            Phi[6 + r, col] += a[r]
+            Phi[9 + r, col] += b[r]
 
 
 # ----------------------------------------------------------------------------- robot level
