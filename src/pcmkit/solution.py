@@ -72,7 +72,7 @@ class SolverState:
     inputs: NDArray[np.float64]
     layout_key: tuple = ()
     lin: Any = None  # the last factorised Jacobian (shared, never modified in place)
-    prev: Any = None  # (kind, params at start, params here, start state arrays): predictor
+    prev: Any = None  # (kind, (params, packed states)) of the chain: solve._prepare
 
     def copy(self) -> SolverState:
         return SolverState(self.nodes.copy(), self.position.copy(), self.rotation.copy(),

@@ -153,16 +153,21 @@ def _distance(robot, a: _Problem, b: _Problem) -> float:
     d = max(_max_abs(b.force - a.force) / STEP_FORCE,
             _max_abs(b.moment - a.moment) / (STEP_FORCE * Ls))
     if b.inputs is not None and a.inputs is not None:
-        unit = robot.__dict__.get("_solver_input_steps")
-        if unit is None:
-            unit = robot.__dict__["_solver_input_steps"] = np.array(
-                [STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units])
-        d = max(d, _max_abs((b.inputs - a.inputs) / unit))
+        d = max(d, _max_abs((b.inputs - a.inputs) / _input_steps(robot)))
     if b.position is not None and a.position is not None:
         d = max(d, _max_abs(b.position - a.position) / STEP_POSITION)
     if b.rotation is not None and a.rotation is not None:
         d = max(d, _rotation_angle(b.rotation, a.rotation) / STEP_ANGLE)
     return d
+
+
+def _input_steps(robot) -> NDArray[np.float64]:
+    """One continuation step of each input (STEP_INPUT m, or STEP_ANGLE rad), memoised."""
+    steps = robot.__dict__.get("_solver_input_steps")
+    if steps is None:
+        steps = robot.__dict__["_solver_input_steps"] = np.array(
+            [STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units])
+    return steps
 
 
 def _max_abs(v: NDArray) -> float:
@@ -384,8 +389,8 @@ def _parameters(robot, prob: _Problem) -> tuple[str, NDArray]:
         sc = scales.get("forward")
         if sc is None:
             sc = scales["forward"] = 1.0 / np.concatenate([
-                [STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units],
-                np.full(3, STEP_FORCE), np.full(3, STEP_FORCE * robot._layout.Ls)])
+                _input_steps(robot), np.full(3, STEP_FORCE),
+                np.full(3, STEP_FORCE * robot._layout.Ls)])
         return "forward", np.concatenate((prob.inputs, prob.force, prob.moment)) * sc
     rot = prob.rotation is not None
     sc = scales.get(("inverse", rot))
@@ -436,24 +441,21 @@ def _prepare(robot, st: SolverState, prob: _Problem,
     hist = st.prev[1] if (st.prev is not None and st.prev[0] == kind) else None
     if predict and hist is not None and hist[0].shape[1] == c_new.shape[0]:
         cs, H = hist
-        w = np.empty(PREDICTOR_ORDER + 1)
-        k = robot._kern.extrapolation_weights(cs, c_new, PREDICTOR_ORDER, PREDICTOR_COSINE,
-                                              PREDICTOR_MAX_RATIO, w)
-        if k:
+        w = _extrapolation_weights(cs, c_new, kern=robot._kern)
+        if w is not None:
             new.nodes = np.empty_like(st.nodes)
             new.position = np.empty(3)
             new.rotation = np.empty((3, 3))
             new.inputs = np.empty_like(st.inputs)
-            robot._kern.predict_state(w[:k], H, new.nodes, new.position, new.rotation,
-                                      new.inputs)
+            robot._kern.predict_state(w, H, new.nodes, new.position, new.rotation, new.inputs)
             predicted = True
     new.prev = ("pending", kind, c_new, hist)  # completed by _remember_start
     _set_targets(new, prob)
     return new, predicted
 
 
-def _extrapolation_weights(cs: list, c_new: NDArray,
-                           max_ratio: float = PREDICTOR_MAX_RATIO) -> NDArray | None:
+def _extrapolation_weights(cs, c_new: NDArray, max_ratio: float = PREDICTOR_MAX_RATIO,
+                           kern=K) -> NDArray | None:
     """Lagrange weights extrapolating values at parameters ``cs`` (oldest first, the last
     is the current point) to ``c_new``, over the longest tail of ``cs`` (at most
     PREDICTOR_ORDER + 1 points) that is a nearly straight, nearly evenly stepped line
@@ -468,8 +470,8 @@ def _extrapolation_weights(cs: list, c_new: NDArray,
     array([ 1., -3.,  3.])
     """
     w = np.empty(PREDICTOR_ORDER + 1)
-    k = K.extrapolation_weights(np.asarray(cs, dtype=float), np.asarray(c_new, dtype=float),
-                                PREDICTOR_ORDER, PREDICTOR_COSINE, max_ratio, w)
+    k = kern.extrapolation_weights(np.asarray(cs, dtype=float), np.asarray(c_new, dtype=float),
+                                   PREDICTOR_ORDER, PREDICTOR_COSINE, max_ratio, w)
     return w[:k] if k else None
 
 

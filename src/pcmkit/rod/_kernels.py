@@ -53,23 +53,30 @@ _JIT = {"cache": True, "nogil": True, "error_model": "numpy",
 
 # ----------------------------------------------------------------------------- small algebra
 @njit(**_JIT)
-def quat_to_rot(q, R):
-    """Rotation matrix of the quaternion q/|q| (w, x, y, z), written into R (3x3).
+def _rot(w, x, yq, z):
+    """1/|q|^2 and the rotation matrix of q/|q| (row-major 9 entries) on scalars.
 
     Normalising here makes R exactly orthogonal although RK4 lets |q| drift by O(h^4), and
     makes the rod equations invariant to the scale of q.
     """
-    s = 1.0 / (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    R[0, 0] = 1.0 - 2.0 * s * (y * y + z * z)
-    R[0, 1] = 2.0 * s * (x * y - w * z)
-    R[0, 2] = 2.0 * s * (x * z + w * y)
-    R[1, 0] = 2.0 * s * (x * y + w * z)
-    R[1, 1] = 1.0 - 2.0 * s * (x * x + z * z)
-    R[1, 2] = 2.0 * s * (y * z - w * x)
-    R[2, 0] = 2.0 * s * (x * z - w * y)
-    R[2, 1] = 2.0 * s * (y * z + w * x)
-    R[2, 2] = 1.0 - 2.0 * s * (x * x + y * y)
+    s = 1.0 / (w * w + x * x + yq * yq + z * z)
+    R00 = 1.0 - 2.0 * s * (yq * yq + z * z)
+    R01 = 2.0 * s * (x * yq - w * z)
+    R02 = 2.0 * s * (x * z + w * yq)
+    R10 = 2.0 * s * (x * yq + w * z)
+    R11 = 1.0 - 2.0 * s * (x * x + z * z)
+    R12 = 2.0 * s * (yq * z - w * x)
+    R20 = 2.0 * s * (x * z - w * yq)
+    R21 = 2.0 * s * (yq * z + w * x)
+    R22 = 1.0 - 2.0 * s * (x * x + yq * yq)
+    return s, R00, R01, R02, R10, R11, R12, R20, R21, R22
+
+
+@njit(**_JIT)
+def quat_to_rot(q, R):
+    """Rotation matrix of the quaternion q/|q| (w, x, y, z), written into R (3x3)."""
+    (_, R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2],
+     R[2, 0], R[2, 1], R[2, 2]) = _rot(q[0], q[1], q[2], q[3])
 
 
 @njit(**_JIT)
@@ -124,45 +131,9 @@ def cross(a, b, out):
 @njit(**_JIT)
 def rod_rhs(y, prm, dy):
     """Right-hand side dy/ds of the rod ODE at state y (13) with parameters prm (10)."""
-    _rhs(y, prm, dy, np.empty((3, 3)))
-
-
-@njit(**_JIT)
-def _rhs(y, prm, dy, R):
-    """rod_rhs with a caller-owned 3x3 work array R (no allocation per call)."""
-    quat_to_rot(y[3:7], R)
-    n = y[7:10]
-    m = y[10:13]
-    u0 = prm[0] * (R[0, 0] * m[0] + R[1, 0] * m[1] + R[2, 0] * m[2])
-    u1 = prm[1] * (R[0, 1] * m[0] + R[1, 1] * m[1] + R[2, 1] * m[2])
-    u2 = prm[2] * (R[0, 2] * m[0] + R[1, 2] * m[1] + R[2, 2] * m[2])
-    if prm[9] > 0.5:
-        v0 = prm[3] * (R[0, 0] * n[0] + R[1, 0] * n[1] + R[2, 0] * n[2])
-        v1 = prm[4] * (R[0, 1] * n[0] + R[1, 1] * n[1] + R[2, 1] * n[2])
-        v2 = prm[5] * (R[0, 2] * n[0] + R[1, 2] * n[1] + R[2, 2] * n[2]) + 1.0
-    else:
-        v0 = 0.0
-        v1 = 0.0
-        v2 = 1.0
-    pd0 = R[0, 0] * v0 + R[0, 1] * v1 + R[0, 2] * v2
-    pd1 = R[1, 0] * v0 + R[1, 1] * v1 + R[1, 2] * v2
-    pd2 = R[2, 0] * v0 + R[2, 1] * v1 + R[2, 2] * v2
-    dy[0] = pd0
-    dy[1] = pd1
-    dy[2] = pd2
-    w, x, yq, z = y[3], y[4], y[5], y[6]
-    # q' = 1/2 q (x) (0, u)
-    dy[3] = 0.5 * (-x * u0 - yq * u1 - z * u2)
-    dy[4] = 0.5 * (w * u0 + yq * u2 - z * u1)
-    dy[5] = 0.5 * (w * u1 - x * u2 + z * u0)
-    dy[6] = 0.5 * (w * u2 + x * u1 - yq * u0)
-    dy[7] = -prm[6]
-    dy[8] = -prm[7]
-    dy[9] = -prm[8]
-    # m' = -p' x n
-    dy[10] = -(pd1 * n[2] - pd2 * n[1])
-    dy[11] = -(pd2 * n[0] - pd0 * n[2])
-    dy[12] = -(pd0 * n[1] - pd1 * n[0])
+    d = _f(y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10], y[11], y[12], prm)
+    for r in range(N_STATE):
+        dy[r] = d[r]
 
 
 @njit(**_JIT)
@@ -177,16 +148,7 @@ def _stage(y, W, c0, c1, prm, inv_len, len_col, dy, W0, Wout, Acc, a, kind):
     Wout may be W (each column is read before it is written).
     """
     w, x, yq, z = y[3], y[4], y[5], y[6]
-    s = 1.0 / (w * w + x * x + yq * yq + z * z)
-    R00 = 1.0 - 2.0 * s * (yq * yq + z * z)
-    R01 = 2.0 * s * (x * yq - w * z)
-    R02 = 2.0 * s * (x * z + w * yq)
-    R10 = 2.0 * s * (x * yq + w * z)
-    R11 = 1.0 - 2.0 * s * (x * x + z * z)
-    R12 = 2.0 * s * (yq * z - w * x)
-    R20 = 2.0 * s * (x * z - w * yq)
-    R21 = 2.0 * s * (yq * z + w * x)
-    R22 = 1.0 - 2.0 * s * (x * x + yq * yq)
+    s, R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rot(w, x, yq, z)
     n0, n1, n2 = y[7], y[8], y[9]
     m0, m1, m2 = y[10], y[11], y[12]
     mb0 = R00 * m0 + R10 * m1 + R20 * m2
@@ -209,6 +171,8 @@ def _stage(y, W, c0, c1, prm, inv_len, len_col, dy, W0, Wout, Acc, a, kind):
         v0 = 0.0
         v1 = 0.0
         v2 = 1.0
+    # the state's derivative (the arithmetic of _f, kept inline: calling _f here and
+    # reusing its p' measured 45 % slower, the rotation and u being computed twice)
     pd0 = R00 * v0 + R01 * v1 + R02 * v2
     pd1 = R10 * v0 + R11 * v1 + R12 * v2
     pd2 = R20 * v0 + R21 * v1 + R22 * v2
@@ -331,17 +295,8 @@ def _stage(y, W, c0, c1, prm, inv_len, len_col, dy, W0, Wout, Acc, a, kind):
 @njit(**_JIT)
 def _f(w, x, yq, z, n0, n1, n2, m0, m1, m2, prm):
     """Right-hand side of the rod ODE on scalars (p does not enter): returns
-    (p', q', n', m') as a 13-tuple. Same arithmetic as _rhs."""
-    s = 1.0 / (w * w + x * x + yq * yq + z * z)
-    R00 = 1.0 - 2.0 * s * (yq * yq + z * z)
-    R01 = 2.0 * s * (x * yq - w * z)
-    R02 = 2.0 * s * (x * z + w * yq)
-    R10 = 2.0 * s * (x * yq + w * z)
-    R11 = 1.0 - 2.0 * s * (x * x + z * z)
-    R12 = 2.0 * s * (yq * z - w * x)
-    R20 = 2.0 * s * (x * z - w * yq)
-    R21 = 2.0 * s * (yq * z + w * x)
-    R22 = 1.0 - 2.0 * s * (x * x + yq * yq)
+    (p', q', n', m') as a 13-tuple."""
+    s, R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rot(w, x, yq, z)
     u0 = prm[0] * (R00 * m0 + R10 * m1 + R20 * m2)
     u1 = prm[1] * (R01 * m0 + R11 * m1 + R21 * m2)
     u2 = prm[2] * (R02 * m0 + R12 * m1 + R22 * m2)
@@ -414,32 +369,15 @@ def integrate(y0, length, nsteps, prm, traj):
 
     If ``traj`` has nsteps + 1 rows, the state at every step is stored there.
     """
-    h = length / nsteps
     y = y0.copy()
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
-    yt = np.empty(N_STATE)
-    R = np.empty((3, 3))
-    store = traj.shape[0] == nsteps + 1
-    if store:
-        traj[0, :] = y
+    if traj.shape[0] != nsteps + 1:
+        _integrate_end(y0, length, nsteps, prm, y)
+        return y
+    h = length / nsteps
+    traj[0, :] = y
     for i in range(nsteps):
-        _rhs(y, prm, k1, R)
-        for r in range(N_STATE):
-            yt[r] = y[r] + 0.5 * h * k1[r]
-        _rhs(yt, prm, k2, R)
-        for r in range(N_STATE):
-            yt[r] = y[r] + 0.5 * h * k2[r]
-        _rhs(yt, prm, k3, R)
-        for r in range(N_STATE):
-            yt[r] = y[r] + h * k3[r]
-        _rhs(yt, prm, k4, R)
-        for r in range(N_STATE):
-            y[r] += h / 6.0 * (k1[r] + 2.0 * k2[r] + 2.0 * k3[r] + k4[r])
-        if store:
-            traj[i + 1, :] = y
+        _integrate_end(y, h, 1, prm, y)  # one step, the same arithmetic as the solver's
+        traj[i + 1, :] = y
     return y
 
 
@@ -1494,6 +1432,29 @@ def newton_solve(
         have_ev = True
 
 
+POLAR_ITERATIONS = 8
+
+
+@njit(**_JIT)
+def _polar(A):
+    """The orthogonal polar factor of a 3x3 matrix: Newton-Schulz iterations
+    (A <- 1.5 A - 0.5 A A^T A, quadratic) from a nearly orthogonal A, the SVD otherwise."""
+    Ro = A.copy()
+    for _ in range(POLAR_ITERATIONS):
+        AtA = Ro.T @ Ro
+        err = 0.0
+        for a in range(3):
+            for b in range(3):
+                err = max(err, abs(AtA[a, b] - (1.0 if a == b else 0.0)))
+        if err < 1e-15:
+            return Ro
+        if err > 0.1:
+            break
+        Ro = 1.5 * Ro - 0.5 * (Ro @ AtA)
+    U, _, Vt = np.linalg.svd(A)
+    return U @ Vt
+
+
 @njit(**_JIT)
 def solution_summary(R, tips, attach_R, R_out, q_out, joint_tilt):
     """Orthonormalised platform rotation, its quaternion (w >= 0) and each rod's joint tilt.
@@ -1502,23 +1463,7 @@ def solution_summary(R, tips, attach_R, R_out, q_out, joint_tilt):
     """
     # polar factor: Newton-Schulz from a nearly orthogonal R (the solver's products of
     # exponentials drift by ~1e-16 per step), the SVD otherwise
-    Ro = R.copy()
-    ok = False
-    for _ in range(POLAR_ITERATIONS):
-        AtA = Ro.T @ Ro
-        err = 0.0
-        for a in range(3):
-            for b in range(3):
-                err = max(err, abs(AtA[a, b] - (1.0 if a == b else 0.0)))
-        if err < 1e-15:
-            ok = True
-            break
-        if err > 0.1:
-            break
-        Ro = 1.5 * Ro - 0.5 * (Ro @ AtA)
-    if not ok:
-        U, _, Vt = np.linalg.svd(R)
-        Ro = U @ Vt
+    Ro = _polar(R)
     R_out[:, :] = Ro
     t = Ro[0, 0] + Ro[1, 1] + Ro[2, 2]
     if t > max(Ro[0, 0], max(Ro[1, 1], Ro[2, 2])):
@@ -1564,9 +1509,6 @@ def solution_summary(R, tips, attach_R, R_out, q_out, joint_tilt):
     return parasitic, tilt
 
 
-POLAR_ITERATIONS = 8
-
-
 @njit(**_JIT)
 def predict_state(w, H, nodes, position, R, inputs):
     """Weighted sum of packed states (rows of H, the last len(w) are used), unpacked.
@@ -1602,16 +1544,7 @@ def predict_state(w, H, nodes, position, R, inputs):
         for b in range(3):
             A[a, b] = v[o + 3 * a + b]
     o += 9
-    for _ in range(POLAR_ITERATIONS):
-        AtA = A.T @ A
-        err = 0.0
-        for a in range(3):
-            for b in range(3):
-                err = max(err, abs(AtA[a, b] - (1.0 if a == b else 0.0)))
-        if err < 1e-15:
-            break
-        A = 1.5 * A - 0.5 * (A @ AtA)
-    R[:, :] = A
+    R[:, :] = _polar(A)
     for j in range(inputs.shape[0]):
         inputs[j] = v[o + j]
 
@@ -1622,7 +1555,7 @@ def extrapolation_weights(cs, c_new, order, min_cos, max_ratio, w):
     first, the last is the current point) to c_new over the longest tail of at most
     order + 1 rows that is a nearly straight (step cosines >= min_cos), nearly evenly stepped
     (successive step ratios within max_ratio) line continued by the new step. Returns k, or
-    0 if not even the last step qualifies (same rule as pcmkit.solve._extrapolation_weights).
+    0 if not even the last step qualifies (the warm-start predictor, pcmkit.solve._prepare).
     """
     n, m = cs.shape
     if n < 2:

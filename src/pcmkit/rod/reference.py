@@ -338,11 +338,16 @@ def predict_state(w, H, nodes, position, R, inputs):
     q /= np.linalg.norm(q, axis=2, keepdims=True)
     position[:] = v[n:n + 3]
     A = v[n + 3:n + 12].reshape(3, 3)
+    B = A
     for _ in range(8):
-        if np.max(np.abs(A.T @ A - np.eye(3))) < 1e-15:
+        err = np.max(np.abs(B.T @ B - np.eye(3)))
+        if err < 1e-15 or err > 0.1:
             break
-        A = 1.5 * A - 0.5 * A @ A.T @ A
-    R[:] = A
+        B = 1.5 * B - 0.5 * B @ B.T @ B
+    if not err < 1e-15:  # far from orthogonal: the polar factor from the SVD
+        U, _, Vt = np.linalg.svd(A)
+        B = U @ Vt
+    R[:] = B
     inputs[:] = v[n + 12:]
 
 
