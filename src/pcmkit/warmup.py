@@ -21,6 +21,7 @@ def warmup(verbose: bool = False) -> float:
     import numpy as np
 
     from . import builtin_designs, load_design, solve_rod
+    from .analysis.jacobian import sensitivities
 
     t0 = time.perf_counter()
     for name in builtin_designs():
@@ -33,6 +34,7 @@ def warmup(verbose: bool = False) -> float:
             inputs[0] += 1e-4 * k
             sol = robot.forward(inputs, guess=sol)
         _ = home.max_strain  # rod shapes and stresses
+        _ = sensitivities(robot, home).singularity  # the sensitivity kernel
         if robot.design.principal == "pose":
             robot.inverse(home.position, orientation=home.quaternion, guess=home)
         else:

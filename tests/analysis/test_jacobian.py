@@ -203,15 +203,16 @@ def test_sensitivities_equal_the_direct_solves_to_rounding(solutions):
     robot, sols = solutions
     for sol in sols:
         sens, ref = sensitivities(robot, sol), _direct(robot, sol)
-        np.testing.assert_array_equal(np.vstack([sens.J_T, sens.J_w]), ref["dpose_dinputs"])
-        np.testing.assert_array_equal(sens.compliance, ref["compliance"])
+        # the compiled LU vs LAPACK's: equal to rounding (cond ~1e7 at 50 N)
+        assert _rel(np.vstack([sens.J_T, sens.J_w]), ref["dpose_dinputs"]) < 1e-10
+        assert _rel(sens.compliance, ref["compliance"]) < 1e-10
         # the IK direction from the FK one: d(inputs)/d(principal pose) = T_P^-1
-        assert _rel(sens.dinputs_dpose, ref["dinputs_dpose"]) < 1e-12
+        assert _rel(sens.dinputs_dpose, ref["dinputs_dpose"]) < 1e-10
         if ref["dparasitic_dposition"] is None:
             assert sens.dparasitic_dposition is None
         else:
-            assert _rel(sens.dparasitic_dposition, ref["dparasitic_dposition"]) < 1e-12
-        assert _rel(sens.stiffness, np.linalg.inv(ref["compliance"])) < 1e-12
+            assert _rel(sens.dparasitic_dposition, ref["dparasitic_dposition"]) < 1e-10
+        assert _rel(sens.stiffness, np.linalg.inv(ref["compliance"])) < 1e-10
         # quaternion rates: 1/2 [0, w] (x) e per column
         e = sol.quaternion
         w = sens.J_w
@@ -269,22 +270,56 @@ def test_ik_sign_relation_follows_a_flipped_determinant():
 
 
 def test_singular_compliance_gives_infinite_stiffness(monkeypatch):
-    """The fallback when the compliance cannot be inverted (the one LAPACK inverse of
-    diag(T_P, compliance) fails): the IK direction alone, the stiffness infinite."""
+    """When the compliance cannot be inverted the kernel reports it (status 3) and the
+    stiffness is infinite, the other sensitivities stay."""
+    from pcmkit.rod import _kernels as K
+
     robot = pcmkit.load_design("keops-delta")
     sol = robot.forward([0.3, 0.3, 0.3])
     ref = sensitivities(robot, sol)
-    inv = np.linalg.inv
+    solve = K.sensitivity_solve
 
-    def failing(M):
-        if M.shape == (9, 9):
-            raise np.linalg.LinAlgError("Singular matrix")
-        return inv(M)
+    def failing(*args):
+        solve(*args)
+        args[10][:] = np.inf  # Kst, as the kernel leaves it for a singular compliance
+        return 3
 
-    monkeypatch.setattr(np.linalg, "inv", failing)
+    monkeypatch.setattr(K, "sensitivity_solve", failing)
     sens = sensitivities(robot, sol)
     assert np.all(np.isinf(sens.stiffness))
     assert _rel(sens.dinputs_dpose, ref.dinputs_dpose) < 1e-14
+
+
+@pytest.mark.parametrize("backend", ["numba", "reference"])
+def test_sensitivity_solve_flags_singular_blocks(backend):
+    """The kernel (and its NumPy twin) on a synthetic Jacobian: A = [[0, I], [I, 0]] makes
+    the compliance zero (status 3, infinite stiffness) while T_P = -I stays invertible; a
+    zero input column makes T_P singular (status 2); a zero A is singular (status 1)."""
+    from pcmkit.rod import _kernels as K
+    from pcmkit.rod import reference as REF
+
+    f = (K if backend == "numba" else REF).sensitivity_solve
+    nr, n = 12, 3
+    J = np.zeros((nr, nr + n))
+    J[:6, 6:12] = np.eye(6)
+    J[6:, :6] = np.eye(6)
+    J[:3, nr:] = np.eye(3)
+    e = np.array([1.0, 0.0, 0.0, 0.0])
+
+    def run(J):
+        out = (np.empty((nr, nr)), np.zeros(nr, dtype=np.int64), np.empty((6, n + 6)),
+               np.empty((3, 3)), np.empty((6, 6)), np.empty((4, n)), np.empty((3, 3)))
+        return f(J, np.ones(nr), np.ones(6), 0.5, 3, e, *out), out
+
+    status, out = run(J)
+    assert status == 3
+    np.testing.assert_array_equal(out[2][:3, :n], -np.eye(3))
+    np.testing.assert_array_equal(out[3], -np.eye(3))
+    assert np.all(out[2][:, n:] == 0) and np.all(np.isinf(out[4]))
+    J2 = J.copy()
+    J2[:, nr] = 0.0
+    assert run(J2)[0] == 2
+    assert run(np.zeros((nr, nr + n)))[0] == 1
 
 
 def test_lu_det_sign_is_the_determinants_sign():
@@ -303,3 +338,30 @@ def test_lu_det_sign_is_the_determinants_sign():
     assert signs == {-1, 1}
     lu[4, 4] = 0.0
     assert _lu_det_sign(lu, piv) == 0
+
+
+def test_sensitivity_solve_kernel_equals_its_numpy_twin(solutions):
+    """The compiled sensitivity core and the NumPy twin agree on real Jacobians (same
+    pivots, results to rounding)."""
+    from pcmkit.analysis import jacobian as Jm
+    from pcmkit.rod import _kernels as K
+    from pcmkit.rod import reference as REF
+
+    robot, sols = solutions
+    c = Jm._constants(robot)
+    for sol in sols:
+        J, _ = Jm._linearize(robot, sol)
+        outs = []
+        for f in (K.sensitivity_solve, REF.sensitivity_solve):
+            out = (np.empty((c.nr, c.nr)), np.zeros(c.nr, dtype=np.int64),
+                   np.empty((6, c.n + 6)), np.empty((c.n, c.n_principal)), np.empty((6, 6)),
+                   np.empty((4, c.n)), np.zeros((3, 3)))
+            status = f(J, c.u_fk, c.u_pose_flat, robot._layout.Ls, c.n_principal,
+                       sol.quaternion, *out)
+            outs.append((status, out))
+        (s1, o1), (s2, o2) = outs
+        assert s1 == s2 == 0
+        np.testing.assert_array_equal(o1[1], o2[1])
+        n_out = 5 if c.n_principal == 3 else 4  # d(parasitic)/d(position): position robots
+        for a, b in zip(o1[2:2 + n_out], o2[2:2 + n_out], strict=True):
+            assert _rel(a, b) < 1e-10

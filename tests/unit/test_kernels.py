@@ -255,3 +255,88 @@ def test_transition_without_distributed_load_uses_rotation_symmetry(model):
         assert not Pc[:, 3:6].any()
         np.testing.assert_allclose(Pc[:, 6:12], Pr[:, 6:12], rtol=1e-9,
                                    atol=1e-11 * np.abs(Pr).max())
+
+
+def _transition(y0, L, n, prm, c0, c1, closed_len):
+    y, P = np.empty(13), np.empty((12, 13))
+    K._transition_ws(y0, L, n, prm, y, P, c0, c1, closed_len, np.empty((3, 13, 10)),
+                     np.empty((4, 13)))
+    return y, P
+
+
+@pytest.mark.parametrize("c0", [0, 3])
+def test_length_column_from_scaling_symmetry(c0):
+    """A Kirchhoff rod without distributed load: the length column formed from the scaling
+    symmetry equals the integrated one (and the complex-step reference); the other columns
+    and the state are unchanged."""
+    prm = rod_parameters(EI, GJ, EA, 0.38 * EA, (0.0, 0.0, 0.0), "kirchhoff")
+    assert K._closed_length_column(prm)
+    for n in (1, 3, 10):
+        y0 = _random_state()
+        yc, Pc = _transition(y0, 0.2, n, prm, c0, 10, True)
+        yi, Pi = _transition(y0, 0.2, n, prm, c0, 10, False)
+        np.testing.assert_array_equal(yc, yi)
+        np.testing.assert_array_equal(Pc[:, :12], Pi[:, :12])
+        np.testing.assert_allclose(Pc[:, 12], Pi[:, 12], rtol=0,
+                                   atol=1e-13 * np.abs(Pi[:, 12]).max())
+        if c0 == 0:
+            yr, Pr = np.empty(13), np.empty((12, 13))
+            REF.integrate_with_transition(y0, 0.2, n, prm, yr, Pr)
+            np.testing.assert_allclose(Pc, Pr, rtol=1e-9, atol=1e-11 * np.abs(Pr).max())
+
+
+@pytest.mark.parametrize("model, load", [("cosserat", (0.0, 0.0, 0.0)),
+                                         ("kirchhoff", (0.1, -0.2, 0.3)),
+                                         ("cosserat", (0.1, -0.2, 0.3))])
+def test_length_column_integrated_without_scaling_symmetry(model, load):
+    """Shear/extension or a distributed load break the scaling symmetry: the length column
+    is integrated (the same result with the closed form allowed or not)."""
+    prm = rod_parameters(EI, GJ, EA, 0.38 * EA, load, model)
+    assert not K._closed_length_column(prm)
+    y0 = _random_state()
+    yc, Pc = _transition(y0, 0.2, 10, prm, 0, 10, True)
+    yi, Pi = _transition(y0, 0.2, 10, prm, 0, 10, False)
+    np.testing.assert_array_equal(Pc, Pi)
+    np.testing.assert_array_equal(yc, yi)
+    yr, Pr = np.empty(13), np.empty((12, 13))
+    REF.integrate_with_transition(y0, 0.2, 10, prm, yr, Pr)
+    np.testing.assert_allclose(Pc, Pr, rtol=1e-9, atol=1e-11 * np.abs(Pr).max())
+
+
+@pytest.mark.parametrize("name", ["keops-delta", "stewart-gough"])
+def test_rod_shapes_are_the_solver_states(name):
+    """rod_shapes integrates the segments with the solver's batch (_integrate_batch), so the
+    shapes' segment ends are bitwise robot_linearize's (positions, forces, moments); a single
+    segment (integrate) agrees to rounding."""
+    robot = pcmkit.load_design(name)
+    st = robot.home_solution().state
+    lay = robot._layout
+    pos, _, length, dlength = robot.base_frames(st.inputs)
+    nodes = st.nodes.copy()
+    nodes[:, 0, 0:3] = pos
+    nodes[:, 0, 3:7] = lay.base_q
+    nodes[:, :, 7:13] += RNG.normal(size=nodes[:, :, 7:13].shape) * 1e-3
+    N, S, ns = lay.n_rods, lay.n_segments, lay.n_steps
+    nr = lay.n_z + 6
+    res, tips = np.empty(nr), np.empty((N, 13))
+    defects = np.empty((N, S - 1, 12))
+    robot._kern.robot_linearize(
+        nodes, length / S, dlength / S, ns, ns, lay.prm, lay.rod_input, np.zeros((N, 3)),
+        lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
+        st.position, st.rotation, np.zeros(3), np.zeros(3), lay.Ls, len(st.inputs),
+        K.MODE_RESIDUAL, res, defects, np.zeros((1, 1)), np.zeros((1, 1, 12, 13)), tips)
+    Kp = S * ns + 1
+    Y, strain, curv = np.empty((N, Kp, 13)), np.empty((N, Kp)), np.empty((N, Kp, 3))
+    K.rod_shapes(nodes, length / S, ns, lay.prm, lay.outer_radius, Y, strain, curv)
+    rows = np.r_[0:3, 7:13]
+    np.testing.assert_array_equal(Y[:, -1, rows], tips[:, rows])
+    # the segment ends against the next nodes: the defects (p and n rows are unscaled)
+    for k in range(S - 1):
+        np.testing.assert_array_equal(Y[:, (k + 1) * ns, 0:3] - nodes[:, k + 1, 0:3],
+                                      defects[:, k, 0:3])
+        np.testing.assert_array_equal(Y[:, (k + 1) * ns, 7:10] - nodes[:, k + 1, 7:10],
+                                      defects[:, k, 6:9])
+    empty = np.empty((0, 13))
+    for i in range(N):
+        y = K.integrate(nodes[i, S - 1], length[i] / S, ns, lay.prm[i], empty)
+        np.testing.assert_allclose(y[rows], tips[i, rows], rtol=0, atol=1e-15)

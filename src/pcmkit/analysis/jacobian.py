@@ -95,17 +95,18 @@ class Sensitivities:
     dparasitic_dposition: NDArray[np.float64] | None
     compliance: NDArray[np.float64]
     stiffness: NDArray[np.float64]
-    _jacobians: Any = field(repr=False, compare=False, default=None)  # (A_fk, J, _Constants, kind)
+    # ((LU, piv) of the scaled FK solver Jacobian, J, _Constants, kind)
+    _jacobians: Any = field(repr=False, compare=False, default=None)
 
     @cached_property
     def singularity(self) -> SingularityMeasures:
         """Singularity measures of the solver Jacobians at this solution."""
-        A, J, c, kind = self._jacobians
-        sign = int(np.linalg.slogdet(A)[0])
+        (LU, piv), J, c, kind = self._jacobians
+        sign = _lu_det_sign(LU, piv)  # of the FK solver Jacobian, factorised by sensitivities
         T_P = self.J_T if c.n_principal == 3 else np.concatenate([self.J_T, self.J_w])
         # the IK sign from the FK one (see _ik_fk_sign): a 3x3 or 6x6 instead of a second
         # (Nz+6)-square determinant
-        fk = (sign, *_sv_measures(A))
+        fk = (sign, *_sv_measures(J[:, :c.nr] * c.u_fk))
         ik = (sign * c.ik_fk_sign * int(np.linalg.slogdet(T_P)[0]),
               *_sv_measures(J[:, c.icol] * c.u_ik))
         mine = fk if kind == "forward" else ik
@@ -179,6 +180,7 @@ class _Constants:
     n: int
     u_fk: NDArray           # (nr,) units of the FK columns
     u_pose: NDArray         # (6, 1) units of the pose rows of the FK unknowns
+    u_pose_flat: NDArray    # (6,) the same
     B_w: NDArray            # (nr, 6) d(residual)/d(wrench)
     icol: NDArray           # IK columns
     u_ik: NDArray           # (len(icol),) their units
@@ -233,6 +235,7 @@ def _constants(robot) -> _Constants:
         k = 3 if robot.design.principal == "position" else 6
         c = robot.__dict__["_sensitivity_constants"] = _Constants(
             nr=nr, Nz=Nz, n=n, u_fk=units[:nr].copy(), u_pose=units[Nz:nr, None].copy(),
+            u_pose_flat=units[Nz:nr].copy(),
             B_w=B_w, icol=icol, u_ik=units[icol],
             n_principal=k, ik_fk_sign=_ik_fk_sign(icol, nr, k))
     return c
@@ -275,38 +278,44 @@ def sensitivities(robot, sol: Solution) -> Sensitivities:
     """
     J, _ = _linearize(robot, sol)
     c = _constants(robot)
-    nr, Nz, n = c.nr, c.Nz, c.n
-    # ---- FK system: unknowns z, p_P, phi_P (the first nr columns); parameters inputs, wrench.
-    # In the solver's scaled columns (as it factorises them; unscaled columns would change
-    # the rounding: 1e-10 relative on keops-delta at 50 N). numpy's gesv: scipy's lu_solve
-    # was slow here for a few right-hand sides, and its second OpenBLAS slowed the compiled
-    # solver down.
-    A = J[:, :nr] * c.u_fk
-    X = np.linalg.solve(A, np.concatenate([J[:, nr:], c.B_w], axis=1))
-    P = X[Nz:nr] * -c.u_pose                # d(pose)/d(inputs, wrench), SI
-    dpose_din = P[:, :n]
-    compliance = P[:, n:]
-    J_T, J_w = dpose_din[:3], dpose_din[3:]
-    dq = 0.5 * ((_QUAT_SIGN * sol.quaternion[_QUAT_INDEX]) @ J_w)
-    # ---- IK direction on the same manifold: with the principal pose fixed, d(inputs) =
-    # T_P^-1 d(principal), the other pose components follow with the FK rows
-    k = c.n_principal
-    T_P = dpose_din[:k]
-    # both inverses in one LAPACK call: of the block-diagonal diag(T_P, compliance) (the
-    # partial pivoting stays inside each block, the zero blocks add exact zeros)
-    M = np.zeros((k + 6, k + 6))
-    M[:k, :k] = T_P
-    M[k:, k:] = compliance
-    try:
-        Minv = np.linalg.inv(M)
-        din_dpose, stiffness = Minv[:k, :k], Minv[k:, k:]
-    except np.linalg.LinAlgError:
-        din_dpose = np.linalg.inv(T_P)  # raises if the IK Jacobian is singular
-        stiffness = np.full((6, 6), np.inf)
-    dpar = J_w @ din_dpose if k == 3 else None
-    return Sensitivities(J_T=J_T, J_w=J_w, dquaternion_dinputs=dq, dinputs_dpose=din_dpose,
-                         dparasitic_dposition=dpar, compliance=compliance, stiffness=stiffness,
-                         _jacobians=(A, J, c, sol.kind))
+    n, k = c.n, c.n_principal
+    P, din_dpose, stiffness, dq, dpar, lu = _pose_sensitivities(robot, sol, J, c)
+    return Sensitivities(J_T=P[:3, :n], J_w=P[3:, :n], dquaternion_dinputs=dq,
+                         dinputs_dpose=din_dpose, dparasitic_dposition=dpar if k == 3 else None,
+                         compliance=P[:, n:], stiffness=stiffness,
+                         _jacobians=(lu, J, c, sol.kind))
+
+
+def _pose_sensitivities(robot, sol: Solution, J: NDArray, c: _Constants):
+    """The linear algebra of :func:`sensitivities` in one kernel call
+    (``robot._kern.sensitivity_solve``).
+
+    FK system: unknowns z, p_P, phi_P (the first nr columns of J), parameters inputs and
+    wrench, solved in the solver's scaled columns (as it factorises them; unscaled columns
+    would change the rounding: 1e-10 relative on keops-delta at 50 N). The IK direction on
+    the same manifold: with the principal pose fixed, d(inputs) = T_P^-1 d(principal), the
+    other pose components follow with the FK rows; the stiffness is the inverse of the
+    compliance. Returns (P, T_P^-1, stiffness, d(quaternion)/d(inputs), d(parasitic)/d(position),
+    (LU, piv)) with P (6, n + 6) = d(pose)/d(inputs, wrench) in SI.
+    Raises numpy.linalg.LinAlgError if the FK Jacobian or T_P is singular; a singular
+    compliance gives an infinite stiffness.
+    """
+    nr, n, k = c.nr, c.n, c.n_principal
+    LU = np.empty((nr, nr))
+    piv = np.zeros(nr, dtype=np.int64)
+    P = np.empty((6, n + 6))
+    din_dpose = np.empty((n, k))
+    stiffness = np.empty((6, 6))
+    dq = np.empty((4, n))
+    dpar = np.empty((3, 3))
+    status = robot._kern.sensitivity_solve(J, c.u_fk, c.u_pose_flat, robot._layout.Ls, k,
+                                           sol.quaternion, LU, piv, P, din_dpose, stiffness,
+                                           dq, dpar)
+    if status == 1:
+        raise np.linalg.LinAlgError("Singular matrix: the FK solver Jacobian")
+    if status == 2:
+        raise np.linalg.LinAlgError("Singular matrix: d(principal pose)/d(inputs)")
+    return P, din_dpose, stiffness, dq, dpar, (LU, piv)
 
 
 def _lu_det_sign(lu: NDArray, piv: NDArray) -> int:
@@ -366,23 +375,17 @@ def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeas
         raise ValueError(f"an IK solution is needed, got a {sol.kind!r} one")
     J, Phi = _linearize(robot, sol)
     c = _constants(robot)
-    nr, Nz, k = c.nr, c.Nz, c.n_principal
-    A = J[:, :nr] * c.u_fk
+    P, _, _, _, _, (LU, piv) = _pose_sensitivities(robot, sol, J, c)
+    J_T = P[:3, :c.n]
     Ai = J[:, c.icol] * c.u_ik
-    # d(pose)/d(inputs): the pose rows of -A^-1 dg/d(inputs), as in sensitivities (without
-    # the wrench columns)
-    T = np.linalg.solve(A, J[:, nr:])[Nz:nr] * -c.u_pose
-    J_T = T[:3]
     # the IK Jacobian factorised by the solver's own compiled LU (what its Newton loop would
-    # store); numpy for the rest, as sensitivities (scipy's LAPACK brings a second
-    # multi-threaded OpenBLAS whose idle threads slowed the compiled solver down)
+    # store); numpy for the SVDs (scipy's LAPACK brings a second multi-threaded OpenBLAS
+    # whose idle threads slowed the compiled solver down)
     lu_ik = Ai.copy()
     piv_ik = np.zeros(len(lu_ik), dtype=np.int64)
     regular = bool(_K.lu_factor(lu_ik, piv_ik))
     ik_sign = _lu_det_sign(lu_ik, piv_ik) if regular else int(np.linalg.slogdet(Ai)[0])
-    # the FK sign from the IK one and T_P (see _ik_fk_sign) instead of a second
-    # (Nz+6)-square determinant
-    fk = (ik_sign * c.ik_fk_sign * int(np.linalg.slogdet(T[:k])[0]), *_sv_measures(A))
+    fk = (_lu_det_sign(LU, piv), *_sv_measures(J[:, :c.nr] * c.u_fk))
     ik = (ik_sign, *_sv_measures(Ai))
     if ik[0] == 0:
         raise np.linalg.LinAlgError("Singular matrix")  # as sensitivities' solve raises

@@ -107,7 +107,12 @@ def quat_exp(rotvec, out):
 @njit(**_JIT)
 def quat_log(q, out):
     """Rotation vector of a unit quaternion (shortest rotation: the sign of q is irrelevant)."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
+    out[0], out[1], out[2] = _quat_log_s(q[0], q[1], q[2], q[3])
+
+
+@njit(**_JIT)
+def _quat_log_s(w, x, y, z):
+    """quat_log on scalars: returns the rotation vector as a 3-tuple."""
     if w < 0.0:
         w, x, y, z = -w, -x, -y, -z
     sv = np.sqrt(x * x + y * y + z * z)
@@ -115,9 +120,7 @@ def quat_log(q, out):
         k = 2.0 / w if w > 0.0 else 2.0
     else:
         k = 2.0 * np.arctan2(sv, w) / sv
-    out[0] = k * x
-    out[1] = k * y
-    out[2] = k * z
+    return k * x, k * y, k * z
 
 
 @njit(**_JIT)
@@ -296,14 +299,21 @@ def _stage(y, W, c0, c1, prm, inv_len, len_col, dy, W0, Wout, Acc, a, kind):
 def _f(w, x, yq, z, n0, n1, n2, m0, m1, m2, prm):
     """Right-hand side of the rod ODE on scalars (p does not enter): returns
     (p', q', n', m') as a 13-tuple."""
+    return _fs(w, x, yq, z, n0, n1, n2, m0, m1, m2, prm[0], prm[1], prm[2], prm[3], prm[4],
+               prm[5], prm[6], prm[7], prm[8], prm[9] > 0.5)
+
+
+@njit(**_JIT)
+def _fs(w, x, yq, z, n0, n1, n2, m0, m1, m2, k0, k1, k2, e0, e1, e2, f0, f1, f2, cos):
+    """_f with the rod parameters as scalars (prm[0:9], cos = prm[9] > 0.5)."""
     s, R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rot(w, x, yq, z)
-    u0 = prm[0] * (R00 * m0 + R10 * m1 + R20 * m2)
-    u1 = prm[1] * (R01 * m0 + R11 * m1 + R21 * m2)
-    u2 = prm[2] * (R02 * m0 + R12 * m1 + R22 * m2)
-    if prm[9] > 0.5:
-        v0 = prm[3] * (R00 * n0 + R10 * n1 + R20 * n2)
-        v1 = prm[4] * (R01 * n0 + R11 * n1 + R21 * n2)
-        v2 = prm[5] * (R02 * n0 + R12 * n1 + R22 * n2) + 1.0
+    u0 = k0 * (R00 * m0 + R10 * m1 + R20 * m2)
+    u1 = k1 * (R01 * m0 + R11 * m1 + R21 * m2)
+    u2 = k2 * (R02 * m0 + R12 * m1 + R22 * m2)
+    if cos:
+        v0 = e0 * (R00 * n0 + R10 * n1 + R20 * n2)
+        v1 = e1 * (R01 * n0 + R11 * n1 + R21 * n2)
+        v2 = e2 * (R02 * n0 + R12 * n1 + R22 * n2) + 1.0
     else:
         v0 = 0.0
         v1 = 0.0
@@ -316,50 +326,95 @@ def _f(w, x, yq, z, n0, n1, n2, m0, m1, m2, prm):
             0.5 * (w * u0 + yq * u2 - z * u1),
             0.5 * (w * u1 - x * u2 + z * u0),
             0.5 * (w * u2 + x * u1 - yq * u0),
-            -prm[6], -prm[7], -prm[8],
+            -f0, -f1, -f2,
             -(pd1 * n2 - pd2 * n1),
             -(pd2 * n0 - pd0 * n2),
             -(pd0 * n1 - pd1 * n0))
 
 
 @njit(**_JIT)
-def _integrate_end(y0, length, nsteps, prm, y_end):
-    """RK4 like integrate, end state only, into y_end (no allocation: scalar registers)."""
-    h = length / nsteps
-    h2 = 0.5 * h
-    h6 = h / 6.0
-    p0, p1, p2 = y0[0], y0[1], y0[2]
-    w, x, yq, z = y0[3], y0[4], y0[5], y0[6]
-    n0, n1, n2 = y0[7], y0[8], y0[9]
-    m0, m1, m2 = y0[10], y0[11], y0[12]
+def _integrate_batch(Y, hs, nsteps, P, Ka, Kb, Kc):
+    """RK4 of every column j of Y (13, M), in place: nsteps steps of size hs[j] with the rod
+    parameters P[:, j] (10, M); Ka, Kb, Kc (13, M) work arrays (the first three stages).
+
+    This is the solver's map of a segment's state (robot_linearize) and of rod shapes
+    (integrate, one column). All columns are advanced together stage by stage, so the
+    independent dependency chains of the segments interleave in the CPU (24 segments of 10
+    steps: 18 us instead of 21.5 one after the other); a column's arithmetic does not depend
+    on M or on the other columns (tested bitwise). Without distributed loads the forces are
+    constant and are not updated.
+    """
+    M = Y.shape[1]
+    noload = True
+    for j in range(M):
+        if P[6, j] != 0.0 or P[7, j] != 0.0 or P[8, j] != 0.0:
+            noload = False
     for _ in range(nsteps):
-        a = _f(w, x, yq, z, n0, n1, n2, m0, m1, m2, prm)
-        b = _f(w + h2 * a[3], x + h2 * a[4], yq + h2 * a[5], z + h2 * a[6],
-               n0 + h2 * a[7], n1 + h2 * a[8], n2 + h2 * a[9],
-               m0 + h2 * a[10], m1 + h2 * a[11], m2 + h2 * a[12], prm)
-        c = _f(w + h2 * b[3], x + h2 * b[4], yq + h2 * b[5], z + h2 * b[6],
-               n0 + h2 * b[7], n1 + h2 * b[8], n2 + h2 * b[9],
-               m0 + h2 * b[10], m1 + h2 * b[11], m2 + h2 * b[12], prm)
-        d = _f(w + h * c[3], x + h * c[4], yq + h * c[5], z + h * c[6],
-               n0 + h * c[7], n1 + h * c[8], n2 + h * c[9],
-               m0 + h * c[10], m1 + h * c[11], m2 + h * c[12], prm)
-        p0 += h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
-        p1 += h6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
-        p2 += h6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
-        w += h6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
-        x += h6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4])
-        yq += h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5])
-        z += h6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6])
-        n0 += h6 * (a[7] + 2.0 * b[7] + 2.0 * c[7] + d[7])
-        n1 += h6 * (a[8] + 2.0 * b[8] + 2.0 * c[8] + d[8])
-        n2 += h6 * (a[9] + 2.0 * b[9] + 2.0 * c[9] + d[9])
-        m0 += h6 * (a[10] + 2.0 * b[10] + 2.0 * c[10] + d[10])
-        m1 += h6 * (a[11] + 2.0 * b[11] + 2.0 * c[11] + d[11])
-        m2 += h6 * (a[12] + 2.0 * b[12] + 2.0 * c[12] + d[12])
-    y_end[0], y_end[1], y_end[2] = p0, p1, p2
-    y_end[3], y_end[4], y_end[5], y_end[6] = w, x, yq, z
-    y_end[7], y_end[8], y_end[9] = n0, n1, n2
-    y_end[10], y_end[11], y_end[12] = m0, m1, m2
+        for j in range(M):
+            a = _fs(Y[3, j], Y[4, j], Y[5, j], Y[6, j], Y[7, j], Y[8, j], Y[9, j],
+                    Y[10, j], Y[11, j], Y[12, j], P[0, j], P[1, j], P[2, j], P[3, j],
+                    P[4, j], P[5, j], P[6, j], P[7, j], P[8, j], P[9, j] > 0.5)
+            for r in range(N_STATE):
+                Ka[r, j] = a[r]
+        for j in range(M):
+            h2 = 0.5 * hs[j]
+            b = _fs(Y[3, j] + h2 * Ka[3, j], Y[4, j] + h2 * Ka[4, j], Y[5, j] + h2 * Ka[5, j],
+                    Y[6, j] + h2 * Ka[6, j], Y[7, j] + h2 * Ka[7, j], Y[8, j] + h2 * Ka[8, j],
+                    Y[9, j] + h2 * Ka[9, j], Y[10, j] + h2 * Ka[10, j],
+                    Y[11, j] + h2 * Ka[11, j], Y[12, j] + h2 * Ka[12, j], P[0, j], P[1, j],
+                    P[2, j], P[3, j], P[4, j], P[5, j], P[6, j], P[7, j], P[8, j],
+                    P[9, j] > 0.5)
+            for r in range(N_STATE):
+                Kb[r, j] = b[r]
+        for j in range(M):
+            h2 = 0.5 * hs[j]
+            c = _fs(Y[3, j] + h2 * Kb[3, j], Y[4, j] + h2 * Kb[4, j], Y[5, j] + h2 * Kb[5, j],
+                    Y[6, j] + h2 * Kb[6, j], Y[7, j] + h2 * Kb[7, j], Y[8, j] + h2 * Kb[8, j],
+                    Y[9, j] + h2 * Kb[9, j], Y[10, j] + h2 * Kb[10, j],
+                    Y[11, j] + h2 * Kb[11, j], Y[12, j] + h2 * Kb[12, j], P[0, j], P[1, j],
+                    P[2, j], P[3, j], P[4, j], P[5, j], P[6, j], P[7, j], P[8, j],
+                    P[9, j] > 0.5)
+            for r in range(N_STATE):
+                Kc[r, j] = c[r]
+        for j in range(M):
+            h = hs[j]
+            h6 = h / 6.0
+            d = _fs(Y[3, j] + h * Kc[3, j], Y[4, j] + h * Kc[4, j], Y[5, j] + h * Kc[5, j],
+                    Y[6, j] + h * Kc[6, j], Y[7, j] + h * Kc[7, j], Y[8, j] + h * Kc[8, j],
+                    Y[9, j] + h * Kc[9, j], Y[10, j] + h * Kc[10, j],
+                    Y[11, j] + h * Kc[11, j], Y[12, j] + h * Kc[12, j], P[0, j], P[1, j],
+                    P[2, j], P[3, j], P[4, j], P[5, j], P[6, j], P[7, j], P[8, j],
+                    P[9, j] > 0.5)
+            for r in range(N_STATE):
+                if noload and 7 <= r <= 9:
+                    continue  # n' = 0 exactly
+                Y[r, j] += h6 * (Ka[r, j] + 2.0 * Kb[r, j] + 2.0 * Kc[r, j] + d[r])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _step_size(length, nsteps):
+    """length / nsteps, correctly rounded: compiled without fastmath, so that a caller's
+    loop cannot turn it into a multiplication by 1 / nsteps (arcp), which rounds differently
+    and would make the solver's segment map differ from integrate's by ~1e-18."""
+    return length / nsteps
+
+
+@njit(**_JIT)
+def _integrate_end(y0, length, nsteps, prm, y_end):
+    """RK4 like integrate, end state only, into y_end (_integrate_batch of one column)."""
+    m = 1
+    Y = np.empty((N_STATE, m))
+    K = np.empty((3, N_STATE, m))
+    P = np.empty((N_PRM, m))
+    hs = np.empty(m)
+    for r in range(N_STATE):
+        Y[r, 0] = y0[r]
+    for r in range(N_PRM):
+        P[r, 0] = prm[r]
+    hs[0] = _step_size(length, nsteps)
+    _integrate_batch(Y, hs, nsteps, P, K[0], K[1], K[2])
+    for r in range(N_STATE):
+        y_end[r] = Y[r, 0]
 
 
 # ----------------------------------------------------------------------------- integrators
@@ -367,17 +422,31 @@ def _integrate_end(y0, length, nsteps, prm, y_end):
 def integrate(y0, length, nsteps, prm, traj):
     """RK4 from y0 over ``length`` in ``nsteps`` equal steps; returns the end state.
 
-    If ``traj`` has nsteps + 1 rows, the state at every step is stored there.
+    If ``traj`` has nsteps + 1 rows, the state at every step is stored there. The arithmetic
+    is the solver's (_integrate_batch), so rod shapes are bitwise the states it converged on.
     """
-    y = y0.copy()
+    m = 1
+    Y = np.empty((N_STATE, m))
+    K = np.empty((3, N_STATE, m))
+    P = np.empty((N_PRM, m))
+    hs = np.empty(m)
+    for r in range(N_STATE):
+        Y[r, 0] = y0[r]
+    for r in range(N_PRM):
+        P[r, 0] = prm[r]
+    hs[0] = _step_size(length, nsteps)
+    y = np.empty(N_STATE)
     if traj.shape[0] != nsteps + 1:
-        _integrate_end(y0, length, nsteps, prm, y)
-        return y
-    h = length / nsteps
-    traj[0, :] = y
-    for i in range(nsteps):
-        _integrate_end(y, h, 1, prm, y)  # one step, the same arithmetic as the solver's
-        traj[i + 1, :] = y
+        _integrate_batch(Y, hs, nsteps, P, K[0], K[1], K[2])
+    else:
+        for r in range(N_STATE):
+            traj[0, r] = Y[r, 0]
+        for i in range(nsteps):
+            _integrate_batch(Y, hs, 1, P, K[0], K[1], K[2])  # one step, the same arithmetic
+            for r in range(N_STATE):
+                traj[i + 1, r] = Y[r, 0]
+    for r in range(N_STATE):
+        y[r] = Y[r, 0]
     return y
 
 
@@ -395,7 +464,23 @@ def integrate_with_transition(y0, length, nsteps, prm, y_end, Phi):
 
 @njit(**_JIT)
 def _transition(y0, length, nsteps, prm, y_end, Phi, c0, c1):
-    """integrate_with_transition for the tangent columns c0 <= j < c1 only.
+    """_transition_ws with its own work buffers (see there)."""
+    work = np.empty((3, N_STATE, 10))
+    vec = np.empty((4, N_STATE))
+    _transition_ws(y0, length, nsteps, prm, y_end, Phi, c0, c1, True, work, vec)
+
+
+@njit(**_JIT)
+def _closed_length_column(prm):
+    """True if the length column follows from the scaling symmetry (see _transition_ws):
+    a Kirchhoff rod (no shear or extension) without distributed load."""
+    return prm[9] <= 0.5 and prm[6] == 0.0 and prm[7] == 0.0 and prm[8] == 0.0
+
+
+@njit(**_JIT)
+def _transition_ws(y0, length, nsteps, prm, y_end, Phi, c0, c1, closed_len, work, vec):
+    """integrate_with_transition for the tangent columns c0 <= j < c1 only, with the work
+    buffers ``work`` (3, 13, 10) and ``vec`` (4, 13) (no allocation).
 
     Columns: 0-2 dtheta, 3-5 dn, 6-8 dm, 9 dlength. A rod's first segment starts at the
     clamp, whose orientation is given (c0 = 3), and the length column is only needed for
@@ -408,124 +493,170 @@ def _transition(y0, length, nsteps, prm, y_end, Phi, c0, c1):
     Phi dtheta_j = [omega x (p1 - p0), R1^T omega, omega x n1, omega x m1]
     - Phi_dn (omega x n0) - Phi_dm (omega x m0). Only 6 (+ length) columns are integrated then
     (the tangent cost falls by a third; equal to the integrated columns to ~1e-15).
+
+    A Kirchhoff rod without distributed load has, besides, an exact scaling symmetry:
+    S_l (p, q, n, m) = (l p, q, n / l^2, m / l) gives f(S_l y) = S_l f(y) / l, so the RK4 map
+    of a segment (fixed step count, h = L / nsteps) satisfies Phi_{lL}(S_l y0) = S_l Phi_L(y0)
+    exactly. At l = 1: d y1/dL = (G y1 - DPhi G y0) / L, G = diag(1, 0, -2, -1) on (p, q, n, m),
+    i.e. the length column is (1/L) ([p1 - p0; 0; -2 n1; -m1] + 2 Phi_dn n0 + Phi_dm m0).
+    With ``closed_len`` (and _closed_length_column(prm)) it is formed so instead of being
+    integrated (equal to the integrated column to ~1e-15).
     """
     NC = 10  # tangent columns: dtheta (3), dn (3), dm (3), dlength (1)
     LCOL = 9
+    W = work[0]
+    Wt = work[1]
+    Acc = work[2]
+    y = vec[0]
+    k = vec[1]
+    acc = vec[2]
+    yt = vec[3]
     h = length / nsteps
     inv_len = 1.0 / length
-    y = y0.copy()
-    W = np.zeros((N_STATE, NC))
-    q = y0[3:7]
-    e = np.zeros(4)
-    t = np.empty(4)
-    for j in range(3):
-        e[:] = 0.0
-        e[1 + j] = 0.5
-        quat_mul(q, e, t)
-        W[3:7, j] = t
-        W[7 + j, 3 + j] = 1.0
-        W[10 + j, 6 + j] = 1.0
-    k = np.empty(N_STATE)
-    acc = np.empty(N_STATE)
-    yt = np.empty(N_STATE)
-    Acc = np.zeros((N_STATE, NC))
-    Wt = W.copy()
-    h2 = 0.5 * h
-    h6 = h / 6.0
     rigid = c0 == 0 and prm[6] == 0.0 and prm[7] == 0.0 and prm[8] == 0.0
     ci = 3 if rigid else c0  # first integrated column
+    cl = c1 == NC and closed_len and _closed_length_column(prm)
+    ce = LCOL if cl else c1  # integrated columns: ci <= j < ce
+    for r in range(N_STATE):
+        y[r] = y0[r]
+    for j in range(ci, ce):
+        for r in range(N_STATE):
+            W[r, j] = 0.0
+    qw, qx, qy, qz = y0[3], y0[4], y0[5], y0[6]
+    for j in range(ci, min(ce, 3)):
+        # d q = q (x) [0, e_j / 2]
+        if j == 0:
+            W[3, j], W[4, j], W[5, j], W[6, j] = -0.5 * qx, 0.5 * qw, 0.5 * qz, -0.5 * qy
+        elif j == 1:
+            W[3, j], W[4, j], W[5, j], W[6, j] = -0.5 * qy, -0.5 * qz, 0.5 * qw, 0.5 * qx
+        else:
+            W[3, j], W[4, j], W[5, j], W[6, j] = -0.5 * qz, 0.5 * qy, -0.5 * qx, 0.5 * qw
+    for j in range(max(ci, 3), min(ce, 6)):
+        W[4 + j, j] = 1.0
+    for j in range(max(ci, 6), min(ce, 9)):
+        W[4 + j, j] = 1.0
+    for j in range(ci, ce):
+        for r in range(N_STATE):
+            Wt[r, j] = W[r, j]
+    h2 = 0.5 * h
+    h6 = h / 6.0
     for _ in range(nsteps):
-        _stage(y, W, ci, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 0)
+        _stage(y, W, ci, ce, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 0)
         for r in range(N_STATE):
             acc[r] = k[r]
             yt[r] = y[r] + h2 * k[r]
-        _stage(yt, Wt, ci, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 1)
+        _stage(yt, Wt, ci, ce, prm, inv_len, LCOL, k, W, Wt, Acc, h2, 1)
         for r in range(N_STATE):
             acc[r] += 2.0 * k[r]
             yt[r] = y[r] + h2 * k[r]
-        _stage(yt, Wt, ci, c1, prm, inv_len, LCOL, k, W, Wt, Acc, h, 1)
+        _stage(yt, Wt, ci, ce, prm, inv_len, LCOL, k, W, Wt, Acc, h, 1)
         for r in range(N_STATE):
             acc[r] += 2.0 * k[r]
             yt[r] = y[r] + h * k[r]
-        _stage(yt, Wt, ci, c1, prm, inv_len, LCOL, k, W, W, Acc, h6, 2)
+        _stage(yt, Wt, ci, ce, prm, inv_len, LCOL, k, W, W, Acc, h6, 2)
         for r in range(N_STATE):
             y[r] += h6 * (acc[r] + k[r])
-    y_end[:] = y
+    for r in range(N_STATE):
+        y_end[r] = y[r]
     inv = 1.0 / (y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6])
-    qc = np.empty(4)
-    qc[0] = y[3] * inv
-    qc[1] = -y[4] * inv
-    qc[2] = -y[5] * inv
-    qc[3] = -y[6] * inv
-    Phi[:, :] = 0.0
+    cw = y[3] * inv
+    cx = -y[4] * inv
+    cy = -y[5] * inv
+    cz = -y[6] * inv
+    for r in range(N_XI):
+        for c in range(13):
+            Phi[r, c] = 0.0
     for a in range(3):
         Phi[a, a] = 1.0
-    for j in range(ci, c1):
+    for j in range(ci, ce):
         col = 3 + j if j < 9 else 12
         for a in range(3):
             Phi[a, col] = W[a, j]
             Phi[6 + a, col] = W[7 + a, j]
             Phi[9 + a, col] = W[10 + a, j]
-        quat_mul(qc, W[3:7, j], t)
-        Phi[3, col] = 2.0 * t[1]
-        Phi[4, col] = 2.0 * t[2]
-        Phi[5, col] = 2.0 * t[3]
+        # 2 vec(conj(q) (x) dq) / |q|^2
+        dw, dx, dyy, dz = W[3, j], W[4, j], W[5, j], W[6, j]
+        Phi[3, col] = 2.0 * (cw * dx + cx * dw + cy * dz - cz * dyy)
+        Phi[4, col] = 2.0 * (cw * dyy - cx * dz + cy * dw + cz * dx)
+        Phi[5, col] = 2.0 * (cw * dz + cx * dyy - cy * dx + cz * dw)
+    if cl:
+        _scaling_length_column(y0, y, inv_len, Phi)
     if rigid:
         _rigid_rotation_columns(y0, y, Phi)
 
 
 @njit(**_JIT)
+def _scaling_length_column(y0, y1, inv_len, Phi):
+    """Phi[:, 12] of a Kirchhoff rod without distributed load from its dn and dm columns
+    (the scaling symmetry, see _transition_ws)."""
+    n0, n1, n2 = 2.0 * y0[7], 2.0 * y0[8], 2.0 * y0[9]
+    m0, m1, m2 = y0[10], y0[11], y0[12]
+    for r in range(N_XI):
+        s = (Phi[r, 6] * n0 + Phi[r, 7] * n1 + Phi[r, 8] * n2
+             + Phi[r, 9] * m0 + Phi[r, 10] * m1 + Phi[r, 11] * m2)
+        if r < 3:
+            s += y1[r] - y0[r]
+        elif r >= 6:
+            s -= (2.0 if r < 9 else 1.0) * y1[1 + r]
+        Phi[r, 12] = s * inv_len
+
+
+@njit(**_JIT)
 def _rigid_rotation_columns(y0, y1, Phi):
     """Phi[:, 3:6] (body rotation of a segment's start) from its dn and dm columns, for
-    f = 0 (see _transition)."""
-    R0 = np.empty((3, 3))
-    R1 = np.empty((3, 3))
-    quat_to_rot(y0[3:7], R0)
-    quat_to_rot(y1[3:7], R1)
-    om = np.empty(3)
-    a = np.empty(3)
-    b = np.empty(3)
-    for j in range(3):
-        for r in range(3):
-            om[r] = R0[r, j]  # omega = R0 e_j
-        cross(om, y0[7:10], a)   # omega x n0
-        cross(om, y0[10:13], b)  # omega x m0
-        col = 3 + j
-        for r in range(N_XI):
-            s = 0.0
-            for c in range(3):
-                s -= Phi[r, 6 + c] * a[c] + Phi[r, 9 + c] * b[c]
-            Phi[r, col] = s
-        d = np.empty(3)
-        for r in range(3):
-            d[r] = y1[r] - y0[r]
-        cross(om, d, a)
-        for r in range(3):
-            Phi[r, col] += a[r]
-            Phi[3 + r, col] += R1[0, r] * om[0] + R1[1, r] * om[1] + R1[2, r] * om[2]
-        cross(om, y1[7:10], a)
-        cross(om, y1[10:13], b)
-        for r in range(3):
-            Phi[6 + r, col] += a[r]
-            Phi[9 + r, col] += b[r]
+    f = 0 (see _transition_ws). Scalar registers, no allocation."""
+    (_, A00, A01, A02, A10, A11, A12, A20, A21, A22) = _rot(y0[3], y0[4], y0[5], y0[6])
+    _rigid_rotation_column(y0, y1, Phi, 3, A00, A10, A20)
+    _rigid_rotation_column(y0, y1, Phi, 4, A01, A11, A21)
+    _rigid_rotation_column(y0, y1, Phi, 5, A02, A12, A22)
+
+
+@njit(**_JIT)
+def _rigid_rotation_column(y0, y1, Phi, col, o0, o1, o2):
+    """Column ``col`` of _rigid_rotation_columns for omega = (o0, o1, o2) = R0 e_j."""
+    # a = omega x n0, b = omega x m0
+    a0 = o1 * y0[9] - o2 * y0[8]
+    a1 = o2 * y0[7] - o0 * y0[9]
+    a2 = o0 * y0[8] - o1 * y0[7]
+    b0 = o1 * y0[12] - o2 * y0[11]
+    b1 = o2 * y0[10] - o0 * y0[12]
+    b2 = o0 * y0[11] - o1 * y0[10]
+    for r in range(N_XI):
+        Phi[r, col] = -(Phi[r, 6] * a0 + Phi[r, 9] * b0) - (Phi[r, 7] * a1 + Phi[r, 10] * b1) \
+            - (Phi[r, 8] * a2 + Phi[r, 11] * b2)
+    d0 = y1[0] - y0[0]
+    d1 = y1[1] - y0[1]
+    d2 = y1[2] - y0[2]
+    Phi[0, col] += o1 * d2 - o2 * d1
+    Phi[1, col] += o2 * d0 - o0 * d2
+    Phi[2, col] += o0 * d1 - o1 * d0
+    (_, R00, R01, R02, R10, R11, R12, R20, R21, R22) = _rot(y1[3], y1[4], y1[5], y1[6])
+    Phi[3, col] += R00 * o0 + R10 * o1 + R20 * o2
+    Phi[4, col] += R01 * o0 + R11 * o1 + R21 * o2
+    Phi[5, col] += R02 * o0 + R12 * o1 + R22 * o2
+    Phi[6, col] += o1 * y1[9] - o2 * y1[8]
+    Phi[7, col] += o2 * y1[7] - o0 * y1[9]
+    Phi[8, col] += o0 * y1[8] - o1 * y1[7]
+    Phi[9, col] += o1 * y1[12] - o2 * y1[11]
+    Phi[10, col] += o2 * y1[10] - o0 * y1[12]
+    Phi[11, col] += o0 * y1[11] - o1 * y1[10]
 
 
 # ----------------------------------------------------------------------------- robot level
 @njit(**_JIT)
 def _node_defect(y_pred, node, Ls, out):
-    """Scaled xi-difference predicted (end of previous segment) minus node: out (12)."""
-    qc = np.empty(4)
-    qc[0] = node[3]
-    qc[1] = -node[4]
-    qc[2] = -node[5]
-    qc[3] = -node[6]
-    t = np.empty(4)
-    quat_mul(qc, y_pred[3:7], t)
-    rv = np.empty(3)
-    quat_log(t, rv)
+    """Scaled xi-difference predicted (end of previous segment) minus node: out (12).
+    Scalar registers, no allocation."""
+    # t = conj(q_node) (x) q_pred
+    aw, ax, ay, az = node[3], -node[4], -node[5], -node[6]
+    bw, bx, by, bz = y_pred[3], y_pred[4], y_pred[5], y_pred[6]
+    tw = aw * bw - ax * bx - ay * by - az * bz
+    tx = aw * bx + ax * bw + ay * bz - az * by
+    ty = aw * by - ax * bz + ay * bw + az * bx
+    tz = aw * bz + ax * by - ay * bx + az * bw
+    out[3], out[4], out[5] = _quat_log_s(tw, tx, ty, tz)
     for a in range(3):
         out[a] = y_pred[a] - node[a]
-        out[3 + a] = rv[a]
         out[6 + a] = y_pred[7 + a] - node[7 + a]
         out[9 + a] = y_pred[10 + a] - node[10 + a]
 
@@ -542,26 +673,42 @@ def _mm(A, B, out):
 
 
 @njit(**_JIT)
-def _chain_mm(Phi, A, out):
+def _chain_mm(Phi, A, out, cend=13):
     """out = Phi[:, :12] A + [0 | Phi[:, 12]] for a segment transition Phi (12 x 13) and the
-    accumulated A = d xi_node / d [xi_0, L] (12 x 13).
+    accumulated A = d xi_node / d [xi_0, L] (12 x 13), columns 6 <= j < cend only.
 
     Uses the structure of both: Phi's position columns are [I; 0] (a shift of the segment's
-    start shifts its end and nothing else), and A's base-rotation columns 3-5 are zero (the
-    clamp's orientation is given), so they stay zero and are not computed.
+    start shifts its end and nothing else), so A's position columns stay [I; 0]; A's
+    base-rotation columns 3-5 are zero (the clamp's orientation is given) and stay zero; and
+    without a length column (cend = 12) column 12 stays zero. out's columns 0-5 (and 12 if
+    cend = 12) are not written: they must hold [I; 0 | 0] (and 0) already. The inner loop
+    runs over contiguous columns of a row.
     """
-    for j in range(13):
-        if 3 <= j < 6:
-            for a in range(N_XI):
-                out[a, j] = 0.0
-            continue
-        for a in range(N_XI):
-            s = A[a, j] if a < 3 else 0.0
-            for k in range(3, N_XI):
-                s += Phi[a, k] * A[k, j]
-            out[a, j] = s
     for a in range(N_XI):
-        out[a, 12] += Phi[a, 12]
+        if a < 3:
+            s6, s7, s8 = A[a, 6], A[a, 7], A[a, 8]
+            s9, s10, s11 = A[a, 9], A[a, 10], A[a, 11]
+            s12 = A[a, 12]
+        else:
+            s6 = s7 = s8 = s9 = s10 = s11 = s12 = 0.0
+        for k in range(3, N_XI):
+            f = Phi[a, k]
+            s6 += f * A[k, 6]
+            s7 += f * A[k, 7]
+            s8 += f * A[k, 8]
+            s9 += f * A[k, 9]
+            s10 += f * A[k, 10]
+            s11 += f * A[k, 11]
+            if cend == 13:
+                s12 += f * A[k, 12]
+        out[a, 6] = s6
+        out[a, 7] = s7
+        out[a, 8] = s8
+        out[a, 9] = s9
+        out[a, 10] = s10
+        out[a, 11] = s11
+        if cend == 13:
+            out[a, 12] = s12 + Phi[a, 12]
 
 
 @njit(**_JIT)
@@ -709,6 +856,26 @@ def _tip_rows(tip, p_plat, R_plat, attach, attach_R, joint, reduced, Ls, r, D, E
 
 
 @njit(**_JIT)
+def _tip_products(D, Q, Az, nzi, DAz, QAz):
+    """DAz = D Az and QAz = Q Az, columns < nzi, using the structure of _tip_rows' D (rows 0-2
+    [I 0], the other rows zero except on the rotation and moment columns 3-5, 9-11) and of
+    robot_linearize's Q (rows 0-2 pick the force, the other rows have no rotation columns)."""
+    for b in range(nzi):
+        for a in range(3):
+            DAz[a, b] = Az[a, b]
+            QAz[a, b] = Az[6 + a, b]
+        for a in range(3, 6):
+            s = 0.0
+            t = 0.0
+            for k in range(3):
+                s += D[a, 3 + k] * Az[3 + k, b] + D[a, 9 + k] * Az[9 + k, b]
+                t += (Q[a, k] * Az[k, b] + Q[a, 6 + k] * Az[6 + k, b]
+                      + Q[a, 9 + k] * Az[9 + k, b])
+            DAz[a, b] = s
+            QAz[a, b] = t
+
+
+@njit(**_JIT)
 def _rot_log(Rm):
     """Rotation vector of a rotation matrix (robust for all angles < pi)."""
     c = 0.5 * (Rm[0, 0] + Rm[1, 1] + Rm[2, 2] - 1.0)
@@ -815,8 +982,27 @@ def robot_linearize(
     QAin = np.empty(6)
     Dc = np.empty(6)
     Qc = np.empty(6)
-    col_z = np.zeros((N_XI, 6))
     Q = np.zeros((6, 12))
+    work = np.empty((3, N_STATE, 10))  # _transition_ws buffers, reused by every segment
+    vec = np.empty((4, N_STATE))
+    # the states of all segments, integrated together (_integrate_batch) unless MODE_FRESH
+    # integrates them with the variational equations (jac_steps == nsteps)
+    batch = mode != MODE_FRESH or jac_steps != nsteps
+    M = N * S if batch else 0
+    Yb = np.empty((N_STATE, M))
+    Kb = np.empty((3, N_STATE, M))
+    Pb = np.empty((N_PRM, M))
+    hb = np.empty(M)
+    if batch:
+        for i in range(N):
+            for k in range(S):
+                j = i * S + k
+                for e in range(N_STATE):
+                    Yb[e, j] = nodes[i, k, e]
+                for e in range(N_PRM):
+                    Pb[e, j] = prm[i, e]
+                hb[j] = _step_size(seg_len[i], nsteps)
+        _integrate_batch(Yb, hb, nsteps, Pb, Kb[0], Kb[1], Kb[2])
     pP = p_plat
     eq = res[Nz:]
     for a in range(6):
@@ -825,18 +1011,18 @@ def robot_linearize(
         eq[a] = -force[a]
         eq[3 + a] = -moment[a]
     for i in range(N):
+        lc_end = 13 if dseg_dinput[i] != 0.0 else 12  # A's columns 6 <= j < lc_end
         # ---- integrate the segments, accumulate the tip linearisation
         for k in range(S):
+            # the segment's transition matrix, in place in Phi_store (not read in
+            # MODE_RESIDUAL, whose Phi_store may be a dummy)
+            P = Phi_store[i, k] if mode != MODE_RESIDUAL else Phi
             if mode == MODE_FRESH:
-                _transition(nodes[i, k], seg_len[i], jac_steps, prm[i], yend, Phi,
-                            3 if k == 0 else 0, 10 if dseg_dinput[i] != 0.0 else 9)
-                Phi_store[i, k] = Phi
-                if jac_steps != nsteps:
-                    _integrate_end(nodes[i, k], seg_len[i], nsteps, prm[i], yend)
-            else:
-                _integrate_end(nodes[i, k], seg_len[i], nsteps, prm[i], yend)
-                if mode == MODE_STORED:
-                    Phi[:, :] = Phi_store[i, k]
+                _transition_ws(nodes[i, k], seg_len[i], jac_steps, prm[i], yend, P,
+                               3 if k == 0 else 0, lc_end - 3, True, work, vec)
+            if batch:
+                for e in range(N_STATE):
+                    yend[e] = Yb[e, i * S + k]
             if k < S - 1:
                 _node_defect(yend, nodes[i, k + 1], Ls, d)
                 for a in range(3):
@@ -847,13 +1033,16 @@ def robot_linearize(
             if mode != MODE_RESIDUAL:
                 if k == 0:
                     if mode == MODE_FRESH:
-                        A[:, :] = Phi
+                        # A2's columns 0-5 ([I; 0 | 0]) and, without a length column, 12
+                        # (0) are never written by _chain_mm: set them once per rod
+                        A[:, :] = P
+                        A2[:, :] = P
                     c[:] = 0.0
                 else:
                     if mode == MODE_FRESH:
-                        _chain_mm(Phi, A, A2)
-                        A[:, :] = A2
-                    _chain_mv(Phi, c, c2)
+                        _chain_mm(P, A, A2, lc_end)
+                        A, A2 = A2, A
+                    _chain_mv(P, c, c2)
                     c[:] = c2
                 if k < S - 1:
                     for a in range(N_XI):
@@ -908,22 +1097,19 @@ def robot_linearize(
             rlin[Nz + a] += Qc[a]
         if mode == MODE_STORED:
             continue
-        # z columns: xi_0 = [0, 0, dn, Bm dmu]
-        col_z[:, :] = 0.0
-        for a in range(3):
-            col_z[6 + a, a] = 1.0
-        for b in range(nzi - 3):
-            for a in range(3):
-                col_z[9 + a, 3 + b] = Bm[i, a, b]
-        _mm(A[:, :12], col_z, Az)
-        # input column: base shift (p columns of A) + length change
+        # z columns: xi_0 = [0, 0, dn, Bm dmu], Az = A[:, :12] xi_0 = [A_dn, A_dm Bm]
+        for a in range(N_XI):
+            Az[a, 0] = A[a, 6]
+            Az[a, 1] = A[a, 7]
+            Az[a, 2] = A[a, 8]
+            for b in range(nzi - 3):
+                Az[a, 3 + b] = (A[a, 9] * Bm[i, 0, b] + A[a, 10] * Bm[i, 1, b]
+                                + A[a, 11] * Bm[i, 2, b])
+        # input column: base shift (A's position columns are [I; 0]) + length change
         ji = rod_input[i]
         for a in range(N_XI):
-            Ain[a] = (A[a, 0] * dbase_dinput[i, 0] + A[a, 1] * dbase_dinput[i, 1]
-                      + A[a, 2] * dbase_dinput[i, 2])
-            Ain[a] += A[a, 12] * dseg_dinput[i]
-        _mm(D, Az, DAz)
-        _mm(Q, Az, QAz)
+            Ain[a] = (dbase_dinput[i, a] if a < 3 else 0.0) + A[a, 12] * dseg_dinput[i]
+        _tip_products(D, Q, Az, nzi, DAz, QAz)
         _mv(D, Ain, DAin)
         _mv(Q, Ain, QAin)
         for a in range(nzi):
@@ -1047,16 +1233,30 @@ def rod_shapes(nodes, seg_len, nsteps, prm, outer_radius, Y, strain, curvature):
     """
     N = nodes.shape[0]
     S = nodes.shape[1]
-    traj = np.empty((nsteps + 1, N_STATE))
+    # all segments stepped together, the solver's arithmetic (robot_linearize's batch)
+    M = N * S
+    Yb = np.empty((N_STATE, M))
+    Kb = np.empty((3, N_STATE, M))
+    Pb = np.empty((N_PRM, M))
+    hb = np.empty(M)
+    for i in range(N):
+        for k in range(S):
+            j = i * S + k
+            for e in range(N_STATE):
+                Yb[e, j] = nodes[i, k, e]
+            for e in range(N_PRM):
+                Pb[e, j] = prm[i, e]
+            hb[j] = _step_size(seg_len[i], nsteps)
+        for e in range(N_STATE):
+            Y[i, 0, e] = nodes[i, 0, e]
+    for s in range(1, nsteps + 1):
+        _integrate_batch(Yb, hb, 1, Pb, Kb[0], Kb[1], Kb[2])
+        for i in range(N):
+            for k in range(S):
+                for e in range(N_STATE):
+                    Y[i, k * nsteps + s, e] = Yb[e, i * S + k]
     R = np.empty((3, 3))
     for i in range(N):
-        row = 0
-        for k in range(S):
-            integrate(nodes[i, k], seg_len[i], nsteps, prm[i], traj)
-            first = 0 if k == 0 else 1
-            for j in range(first, nsteps + 1):
-                Y[i, row, :] = traj[j, :]
-                row += 1
         for j in range(Y.shape[1]):
             q = Y[i, j, 3:7]
             nq = np.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
@@ -1604,3 +1804,124 @@ def extrapolation_weights(cs, c_new, order, min_cos, max_ratio, w):
                 wa *= (l_new - tb) / (ta - tb)
         w[a] = wa
     return npos
+
+
+# ----------------------------------------------------------------------------- sensitivities
+@njit(**_JIT)
+def _small_inverse(M, out):
+    """out = M^-1 for a small square matrix (Gauss-Jordan with partial pivoting; M is not
+    modified). Returns False if M is singular."""
+    n = M.shape[0]
+    A = M.copy()
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 1.0 if i == j else 0.0
+    for k in range(n):
+        p = k
+        big = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > big:
+                big = abs(A[i, k])
+                p = i
+        if not big > 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                t = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = t
+                t = out[k, j]
+                out[k, j] = out[p, j]
+                out[p, j] = t
+        inv = 1.0 / A[k, k]
+        for j in range(n):
+            A[k, j] *= inv
+            out[k, j] *= inv
+        for i in range(n):
+            if i != k:
+                f = A[i, k]
+                if f != 0.0:
+                    for j in range(n):
+                        A[i, j] -= f * A[k, j]
+                        out[i, j] -= f * out[k, j]
+    return True
+
+
+@njit(**_JIT)
+def sensitivity_solve(J, u_fk, u_pose, Ls, k, e, LU, piv, P, Tinv, Kst, dq, dpar):
+    """Pose sensitivities at a converged solution from its exact full Jacobian.
+
+    J : (nr, nr + n) Jacobian with columns [z, p_P, phi_P, inputs] (robot_linearize).
+    u_fk : (nr,) units of the FK columns; u_pose (6,) of the pose unknowns among them.
+    Ls : moment scale of the balance rows; k : number of principal pose components (3 or
+    6, = n); e : (4,) the platform quaternion.
+    Outputs: LU, piv the LU of the scaled FK solver Jacobian A = J[:, :nr] u_fk;
+    P (6, n + 6) = d(pose)/d(inputs, wrench) in SI, -(A^-1 [J_inputs, B_w])[pose rows] u_pose
+    (B_w: -I on the force rows, -I/Ls on the moment rows); Tinv (k, k) = P[:k, :n]^-1;
+    Kst (6, 6) = P[:, n:]^-1; dq (4, n) = 1/2 [0, w_j] (x) e for the columns w_j of P[3:, :n];
+    dpar (3, 3) = P[3:, :n] Tinv (if k == 3).
+    Returns 0, or 1 if A is singular, 2 if P[:k, :n] is (the later outputs unset), 3 if the
+    compliance is (Kst = inf).
+    """
+    nr = J.shape[0]
+    n = J.shape[1] - nr
+    Nz = nr - 6
+    for a in range(nr):
+        for b in range(nr):
+            LU[a, b] = J[a, b] * u_fk[b]
+    if not lu_factor(LU, piv):
+        return 1
+    m = n + 6
+    X = np.zeros((nr, m))
+    for a in range(nr):
+        for b in range(n):
+            X[a, b] = J[a, nr + b]
+    for b in range(3):
+        X[Nz + b, n + b] = -1.0
+        X[Nz + 3 + b, n + 3 + b] = -1.0 / Ls
+    for kk in range(nr):
+        p = piv[kk]
+        if p != kk:
+            for b in range(m):
+                t = X[kk, b]
+                X[kk, b] = X[p, b]
+                X[p, b] = t
+    for i in range(nr):
+        for j in range(i):
+            f = LU[i, j]
+            if f != 0.0:
+                for b in range(m):
+                    X[i, b] -= f * X[j, b]
+    for i in range(nr - 1, -1, -1):
+        for j in range(i + 1, nr):
+            f = LU[i, j]
+            if f != 0.0:
+                for b in range(m):
+                    X[i, b] -= f * X[j, b]
+        inv = 1.0 / LU[i, i]
+        for b in range(m):
+            X[i, b] *= inv
+    for a in range(6):
+        for b in range(m):
+            P[a, b] = -X[Nz + a, b] * u_pose[a]
+    for j in range(n):
+        w0, w1, w2 = P[3, j], P[4, j], P[5, j]
+        dq[0, j] = 0.5 * (-w0 * e[1] - w1 * e[2] - w2 * e[3])
+        dq[1, j] = 0.5 * (w0 * e[0] + w1 * e[3] - w2 * e[2])
+        dq[2, j] = 0.5 * (w1 * e[0] + w2 * e[1] - w0 * e[3])
+        dq[3, j] = 0.5 * (w2 * e[0] + w0 * e[2] - w1 * e[1])
+    if not _small_inverse(P[:k, :n], Tinv):
+        return 2
+    if k == 3:
+        for a in range(3):
+            for b in range(3):
+                s = 0.0
+                for j in range(n):
+                    s += P[3 + a, j] * Tinv[j, b]
+                dpar[a, b] = s
+    if not _small_inverse(P[:, n:], Kst):
+        for a in range(6):
+            for b in range(6):
+                Kst[a, b] = np.inf
+        return 3
+    return 0

@@ -377,3 +377,46 @@ def extrapolation_weights(cs, c_new, order, min_cos, max_ratio, w):
         others = np.delete(ts, a)
         w[a] = np.prod((l_new - others) / (ts[a] - others))
     return len(ts)
+
+
+def sensitivity_solve(J, u_fk, u_pose, Ls, k, e, LU, piv, P, Tinv, Kst, dq, dpar):
+    """NumPy twin of the kernels' sensitivity_solve (LAPACK through scipy-free numpy)."""
+    nr = J.shape[0]
+    n = J.shape[1] - nr
+    Nz = nr - 6
+    A = J[:, :nr] * u_fk
+    # the factorisation in the kernels' convention (partial pivoting, piv[k] = swapped row)
+    LU[:, :] = A
+    piv[:] = np.arange(nr)
+    for c in range(nr):
+        p = c + int(np.argmax(np.abs(LU[c:, c])))
+        piv[c] = p
+        if not abs(LU[p, c]) > 1e-14 * np.abs(A).max():
+            return 1
+        if p != c:
+            LU[[c, p]] = LU[[p, c]]
+        LU[c + 1:, c] /= LU[c, c]
+        LU[c + 1:, c + 1:] -= np.outer(LU[c + 1:, c], LU[c, c + 1:])
+    B = np.zeros((nr, n + 6))
+    B[:, :n] = J[:, nr:]
+    B[Nz:Nz + 3, n:n + 3] = -np.eye(3)
+    B[Nz + 3:, n + 3:] = -np.eye(3) / Ls
+    X = np.linalg.solve(A, B)
+    P[:, :] = -X[Nz:] * u_pose[:, None]
+    w = P[3:, :n]
+    dq[0] = 0.5 * (-w[0] * e[1] - w[1] * e[2] - w[2] * e[3])
+    dq[1] = 0.5 * (w[0] * e[0] + w[1] * e[3] - w[2] * e[2])
+    dq[2] = 0.5 * (w[1] * e[0] + w[2] * e[1] - w[0] * e[3])
+    dq[3] = 0.5 * (w[2] * e[0] + w[0] * e[2] - w[1] * e[1])
+    try:
+        Tinv[:, :] = np.linalg.inv(P[:k, :n])
+    except np.linalg.LinAlgError:
+        return 2
+    if k == 3:
+        dpar[:, :] = w @ Tinv
+    try:
+        Kst[:, :] = np.linalg.inv(P[:, n:])
+    except np.linalg.LinAlgError:
+        Kst[:, :] = np.inf
+        return 3
+    return 0
