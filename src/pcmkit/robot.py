@@ -212,7 +212,9 @@ class Robot:
             (global frame). Default zero.
         guess : a previous Solution of this robot to warm-start from; without it, the solve
             starts at the unloaded home pose and continues in inputs and load.
-        **options : tol (1e-9), step_tol (1e-6), max_iterations (50), enforce_limits (True).
+        **options : tol (1e-9), step_tol (1e-6), max_iterations (50), enforce_limits (True),
+            max_continuation_steps (64), max_jacobians (None: fresh Jacobians per Newton
+            solve unbounded).
 
         Returns
         -------

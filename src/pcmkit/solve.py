@@ -196,8 +196,11 @@ class _Workspace:
     """Preallocated arrays of one robot's kernels, allocated on first use (the compiled
     Newton loop allocates its own, so a warm solve that needs no continuation never pays)."""
 
-    def __init__(self, robot) -> None:
+    def __init__(self, robot, max_jacobians: int = 1 << 30) -> None:
         self._robot = robot
+        # an option of the solve, read by both Newton backends: at most this many fresh
+        # Jacobians per Newton solve (solve()'s max_jacobians)
+        self.max_jacobians = max_jacobians
 
     def __getattr__(self, name: str):
         if name.startswith("__") or "_robot" not in self.__dict__ or "res" in self.__dict__:
@@ -521,6 +524,8 @@ _STATUS = {
                        "no decrease along the Newton step (residual {r:.3g})"),
     K.ST_NOT_FINITE: ("not_finite", "the residual is not finite"),
     K.ST_BAD_LENGTH: ("not_finite", "a rod length became non-positive"),
+    K.ST_MAX_JAC: ("max_iterations",
+                   "no convergence within {max_jac} fresh Jacobians (residual {r:.3g})"),
 }
 
 
@@ -591,7 +596,8 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
         lay.rod_length, lay.base_q, lay.n_steps, lay.jac_steps, lay.prm, lay.Bm, lay.nz,
         lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
         prob.force + lay.gravity_force, prob.moment,
-        lay.Ls, tol, step_tol, max_iterations, CHORD_CONTRACTION, MAX_ROTATION_STEP, Phi, LU,
+        lay.Ls, tol, step_tol, max_iterations, ws.max_jacobians, CHORD_CONTRACTION,
+        MAX_ROTATION_STEP, Phi, LU,
         piv, valid, info, tips,
     )
     code, its, njev, norm = int(info[0]), int(info[1]), int(info[2]), float(info[3])
@@ -603,7 +609,7 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
         st.lin = lin
     status, msg = _STATUS[code]
     if code != K.ST_CONVERGED:
-        msg = msg.format(max_it=max_iterations, r=norm)
+        msg = msg.format(max_it=max_iterations, max_jac=ws.max_jacobians, r=norm)
     return _NewtonResult(st, code == K.ST_CONVERGED, status, msg, its, norm, njev,
                          tips if code == K.ST_CONVERGED else None)
 
@@ -632,6 +638,10 @@ def _newton_py(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: floa
     ev = None  # an evaluation at st reusable as a chord evaluation
     while True:
         fresh = need_fresh
+        if fresh and njev >= ws.max_jacobians:
+            return _NewtonResult(st, False, "max_iterations",
+                                 f"no convergence within {ws.max_jacobians} fresh Jacobians "
+                                 f"(residual {norm:.3g})", it, norm, njev)
         if fresh:
             ev = _evaluate(robot, st, prob, ws, jac=True, exact=False)
             if ev is not None:
@@ -768,8 +778,14 @@ def _limit_violation(robot, inputs: NDArray) -> str | None:
 def solve(robot, kind: str, inputs=None, position=None, orientation=None, force=None,
           moment=None, guess: Solution | None = None, tol: float = DEFAULT_TOL,
           step_tol: float = DEFAULT_STEP_TOL, max_iterations: int = 50,
-          enforce_limits: bool = True, max_continuation_steps: int = 64) -> Solution:
+          enforce_limits: bool = True, max_continuation_steps: int = 64,
+          max_jacobians: int | None = None) -> Solution:
     """Solve FK or IK; see :meth:`pcmkit.Robot.forward` and :meth:`pcmkit.Robot.inverse`.
+
+    ``max_jacobians`` bounds the fresh Jacobian evaluations of each Newton solve (None: no
+    bound); a solve that would need more ends with status ``max_iterations``. A warm start
+    close to its target needs at most one or two; the workspace wavefront uses the bound so
+    that points beyond the reachable edge fail early.
 
     Examples
     --------
@@ -806,7 +822,14 @@ def solve(robot, kind: str, inputs=None, position=None, orientation=None, force=
         raise ValueError(f"kind must be 'forward' or 'inverse', got {kind!r}")
 
     lay = robot._layout
-    ws = _Workspace(robot)
+    if max_jacobians is None:
+        ws = _Workspace(robot)
+    else:
+        if isinstance(max_jacobians, bool) or not isinstance(max_jacobians, int | np.integer) \
+                or max_jacobians < 1:
+            raise ValueError(f"max_jacobians must be a positive integer or None, got "
+                             f"{max_jacobians!r}")
+        ws = _Workspace(robot, int(max_jacobians))
     total_it = 0
     total_jev = 0
     if guess is not None and guess.state is not None and guess.state.layout_key == lay.key:

@@ -231,3 +231,33 @@ def test_secant_predictor_gives_the_same_solutions(monkeypatch, robots):
             assert sol.converged
             out.append(sol.position)
     np.testing.assert_allclose(predicted, plain, atol=1e-9)
+
+
+@pytest.mark.parametrize("backend", ["numba", "reference"])
+def test_max_jacobians_bounds_the_fresh_jacobians(backend):
+    """A warm solve that needs several fresh Jacobians fails with max_iterations (and says
+    why) when they are bounded below that; bounded above it, the result is the same."""
+    r = pcmkit.load_design("keops-delta", steps_per_segment=3, backend=backend)
+    g = r.forward([0.3, 0.3, 0.3], force=[0, 0, 50], guess=r.home_solution())
+    target = [0.305, 0.3, 0.295]  # far enough from the guess for several fresh Jacobians
+    free = r.forward(target, force=[0, 0, 50], guess=g, max_continuation_steps=0)
+    _check_valid(free)
+    assert free.jacobian_evaluations >= 2
+    bound = free.jacobian_evaluations - 1
+    bounded = r.forward(target, force=[0, 0, 50], guess=g, max_continuation_steps=0,
+                        max_jacobians=bound)
+    assert not bounded.converged and bounded.jacobian_evaluations == bound
+    # the Newton solve itself reports why (solve() then tries a continuation, here none)
+    from pcmkit import solve as S
+
+    prob = S._Problem("forward", np.array(target), None, None, np.array([0, 0, 50.0]),
+                      np.zeros(3))
+    res = S._newton(r, g.state, prob, S._Workspace(r, bound), 1e-9, 1e-6, 50)
+    assert not res.converged and res.status == "max_iterations"
+    assert f"within {bound} fresh Jacobians" in res.message
+    same = r.forward(target, force=[0, 0, 50], guess=g, max_continuation_steps=0,
+                     max_jacobians=free.jacobian_evaluations)
+    np.testing.assert_array_equal(same.position, free.position)
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="max_jacobians"):
+            r.forward(target, guess=g, max_jacobians=bad)

@@ -188,6 +188,11 @@ class WavefrontOptions:
         Stop where J_T's smallest singular value is below this fraction of the parent's.
     max_iterations : int
         Newton iterations per warm-started point (the centre's cold solve has 50).
+    max_jacobians : int
+        Fresh Jacobian evaluations per warm-started point. A point reached from a neighbour
+        needs at most one in almost all cases (keops-delta, 10 mm grid, no load: 12 638 of
+        12 813 reachable points 0 or 1, 6 more than 3); points beyond the reachable edge
+        otherwise spend 7-12 of them (with line searches) before they fail.
     max_radius : float or None
         Points farther than this from the axis are not solved (``grid_limit``); None: the
         longest rod plus the farthest rod base from the axis at home.
@@ -208,6 +213,7 @@ class WavefrontOptions:
     max_condition: float = 1e12
     jt_drop_ratio: float = 0.5
     max_iterations: int = 12
+    max_jacobians: int = 4
     max_radius: float | None = None
     orientation: tuple[float, float, float, float] | None = None
     seed_search: float = 0.0
@@ -229,6 +235,9 @@ class WavefrontOptions:
         if int(self.max_iterations) != self.max_iterations or self.max_iterations < 1:
             raise ValueError(f"max_iterations must be a positive integer, got "
                              f"{self.max_iterations!r}")
+        if int(self.max_jacobians) != self.max_jacobians or self.max_jacobians < 1:
+            raise ValueError(f"max_jacobians must be a positive integer, got "
+                             f"{self.max_jacobians!r}")
         if self.max_radius is not None and not (math.isfinite(self.max_radius)
                                                 and self.max_radius > 0):
             raise ValueError(f"max_radius must be positive, got {self.max_radius!r}")
@@ -466,6 +475,7 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
     def warm(x: float, y: float, guess):
         kw: dict[str, Any] = {"force": force, "moment": moment, "enforce_limits": False,
                               "guess": guess, "max_iterations": opts.max_iterations,
+                              "max_jacobians": int(opts.max_jacobians),
                               "max_continuation_steps": 0}
         if orientation is not None:
             kw["orientation"] = orientation
@@ -672,7 +682,8 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
               moment: ArrayLike | None = None, *, load_cases: Sequence[LoadCase] | None = None,
               max_parasitic: float = math.radians(10.0), limits: Sequence[str] = LIMITS,
               max_condition: float = 1e12, jt_drop_ratio: float = 0.5,
-              max_iterations: int = 12, max_radius: float | None = None,
+              max_iterations: int = 12, max_jacobians: int = 4,
+              max_radius: float | None = None,
               orientation: ArrayLike | None = None, seed_search: float = 0.0,
               jobs: int | None = 1,
               store: str | os.PathLike | None = None, fresh: bool = False,
@@ -694,7 +705,8 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         ``load_case`` dimension.
     max_parasitic : float
         Parasitic-angle limit, rad (flag only).
-    limits, max_condition, jt_drop_ratio, max_iterations, max_radius, orientation, seed_search
+    limits, max_condition, jt_drop_ratio, max_iterations, max_jacobians, max_radius
+    orientation, seed_search
         See :class:`WavefrontOptions`.
     jobs : int or None
         Worker processes (None: all cores; 1: in this process).
@@ -727,7 +739,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
     opts = WavefrontOptions(
         step=float(step), max_parasitic=float(max_parasitic), limits=tuple(limits),
         max_condition=float(max_condition), jt_drop_ratio=float(jt_drop_ratio),
-        max_iterations=int(max_iterations),
+        max_iterations=int(max_iterations), max_jacobians=int(max_jacobians),
         max_radius=None if max_radius is None else float(max_radius),
         orientation=None if orientation is None else tuple(float(v) for v in
                                                            np.asarray(orientation).ravel()),
@@ -967,6 +979,7 @@ def _assemble(robot, zs: NDArray, cases: Sequence[LoadCase], opts: WavefrontOpti
         "max_condition": opts.max_condition,
         "jt_drop_ratio": opts.jt_drop_ratio,
         "max_iterations": opts.max_iterations,
+        "max_jacobians": opts.max_jacobians,
         "max_radius": (opts.max_radius if opts.max_radius is not None
                        else _default_radius(robot)),
         "seed_search": opts.seed_search,

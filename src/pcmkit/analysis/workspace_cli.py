@@ -142,6 +142,9 @@ def add_parsers(subparsers: Any) -> None:
                    help="stop where the IK Jacobian's condition number exceeds this (1e12)")
     p.add_argument("--max-iterations", type=_count("--max-iterations"), default=12,
                    help="Newton iterations per warm-started point (12)")
+    p.add_argument("--max-jacobians", type=_count("--max-jacobians"), default=4,
+                   help="fresh Jacobian evaluations per warm-started point (4): points beyond "
+                        "the reachable edge fail after these instead of 12 iterations")
     p.add_argument("--max-radius", type=_positive("--max-radius"), metavar="R",
                    help="do not solve farther than R m from the axis (default: from the design)")
     p.add_argument("--seed-search", type=float, default=0.0, metavar="R",
@@ -271,7 +274,8 @@ def cmd_workspace(args: argparse.Namespace) -> int:
         dz = zspec[1] or args.step
         opts = _api(options, ws.WavefrontOptions, step=args.step, limits=limits,
                     seed_search=args.seed_search,
-                    max_iterations=args.max_iterations, max_condition=args.max_condition,
+                    max_iterations=args.max_iterations, max_jacobians=args.max_jacobians,
+                    max_condition=args.max_condition,
                     orientation=None if orientation is None else tuple(orientation))
         loads = cases or [ws.LoadCase.from_wrench(force, moment)]
         zs = _api(options, ws.axis_range, robot, dz, loads, opts)
@@ -296,7 +300,8 @@ def cmd_workspace(args: argparse.Namespace) -> int:
         ds = _api(options, ws.workspace, robot, zs, args.step, force=force, moment=moment,
                   load_cases=cases, max_parasitic=math.radians(args.max_parasitic),
                   limits=limits, max_condition=args.max_condition,
-                  max_iterations=args.max_iterations, max_radius=args.max_radius,
+                  max_iterations=args.max_iterations, max_jacobians=args.max_jacobians,
+                  max_radius=args.max_radius,
                   orientation=orientation, seed_search=args.seed_search, jobs=args.jobs,
                   store=store, fresh=args.fresh, progress=update)
     except StoreMismatchError:

@@ -1278,6 +1278,7 @@ ST_SINGULAR = 2
 ST_LINE_SEARCH = 3
 ST_NOT_FINITE = 4
 ST_BAD_LENGTH = 5
+ST_MAX_JAC = 6
 
 KIND_LINEAR = 0
 KIND_ROTARY = 1
@@ -1448,10 +1449,12 @@ def newton_solve(
     nodes, p_plat, R_plat, inputs, solve_kind, cols, units,
     kind, rod_input, origin, direction, normal, arm, rod_length, base_q,
     nsteps, jac_steps, prm, Bm, nz, z_off, joint, reduced, attach, attach_R, force, moment,
-    Ls, tol, step_tol, max_iterations, chord_contraction, max_rotation_step,
+    Ls, tol, step_tol, max_iterations, max_fresh, chord_contraction, max_rotation_step,
     lin_Phi, lin_LU, lin_piv, lin_valid, info, tips_out,
 ):
     """The whole Newton solve in compiled code (same algorithm as pcmkit.solve._newton_py).
+
+    max_fresh: at most this many fresh Jacobian evaluations (status ST_MAX_JAC beyond).
 
     nodes, p_plat, R_plat, inputs are updated in place to the last accepted iterate.
     solve_kind: 0 forward, 1 inverse (columns given by ``cols``; their SI units ``units``).
@@ -1507,6 +1510,9 @@ def newton_solve(
     merit = np.inf
     while True:
         fresh = need_fresh
+        if fresh and njev >= max_fresh:
+            info[0], info[1], info[2], info[3] = ST_MAX_JAC, it, njev, norm
+            return
         if fresh:
             ok, rl = _eval_into(nodes, inputs, p_plat, R_plat, MODE_FRESH, kind, rod_input,
                                 origin, direction, normal, arm, rod_length, base_q, nsteps,
