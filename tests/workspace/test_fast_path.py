@@ -155,3 +155,48 @@ def test_run_statistics_split_the_time(keops):
     assert 0 < stats["seconds_solve"] < stats["seconds_points"]
     # one fresh Jacobian per converged point for its measures, plus the solver's own
     assert stats["jacobians"] >= stats["points"] - stats["failed"]
+
+
+def test_lu_sign_is_that_of_lu_det_sign():
+    """The per-point determinant sign (product of the pivots in Python floats) equals the
+    NumPy rule, also for zero and NaN pivots and products that over- or underflow."""
+    from pcmkit.analysis.jacobian import _lu_det_sign, _lu_sign
+
+    rng = np.random.default_rng(7)
+    for trial in range(3000):
+        n = int(rng.integers(1, 45))
+        lu = rng.standard_normal((n, n))
+        if trial % 3 == 0:  # pivots of 1e-200 .. 1e200: the product over- or underflows
+            lu *= 10.0 ** rng.integers(-200, 200, size=(n, n))
+        if trial % 5 == 0:
+            lu[rng.integers(n), rng.integers(n)] = 0.0
+            lu[np.diag_indices(n)] = np.where(rng.random(n) < 0.1, 0.0, lu.diagonal())
+        if trial % 7 == 0:
+            lu[0, 0] = -0.0
+        if trial % 11 == 0:
+            lu[np.diag_indices(n)] = np.where(rng.random(n) < 0.2, np.nan, lu.diagonal())
+        piv = np.maximum(rng.integers(0, n, size=n), np.arange(n))
+        try:
+            ref = _lu_det_sign(lu, piv)
+        except ValueError:
+            with pytest.raises(ValueError):
+                _lu_sign(lu, piv)
+        else:
+            assert _lu_sign(lu, piv) == ref
+
+
+def test_measures_in_threads_are_those_of_one_thread(keops):
+    """singularity_and_linearization keeps its buffers per thread (the kernels release the
+    GIL): concurrent calls on one robot give the results of sequential ones."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    sols = [keops.inverse([0.01 * k, -0.005 * k, 0.46]) for k in range(-3, 4)]
+    assert all(s.converged for s in sols)
+    ref = [singularity_and_linearization(keops, s) for s in sols]
+    with ThreadPoolExecutor(4) as pool:
+        got = list(pool.map(lambda s: singularity_and_linearization(keops, s), sols * 3))
+    for (meas, lin), (rmeas, rlin) in zip(got, ref * 3, strict=True):
+        for name in FIELDS:
+            np.testing.assert_array_equal(getattr(meas, name), getattr(rmeas, name), name)
+        np.testing.assert_array_equal(lin.Phi, rlin.Phi)
+        np.testing.assert_array_equal(lin.lu[0], rlin.lu[0])

@@ -14,8 +14,10 @@ the platform reference point).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from threading import get_ident
 from typing import Any
 
 import numpy as np
@@ -23,7 +25,7 @@ from numpy.typing import NDArray
 
 from ..rod import _kernels as _K
 from ..solution import Solution
-from ..solve import _column_units, _columns
+from ..solve import _column_units, _columns, _Linearization
 
 __all__ = ["SingularityMeasures", "Sensitivities", "sensitivities", "singularity_measures",
            "singularity_and_linearization"]
@@ -140,33 +142,43 @@ def _check(robot, sol: Solution) -> None:
                          "differ)")
 
 
-def _linearize(robot, sol: Solution) -> tuple[NDArray, NDArray]:
+def _linearize(robot, sol: Solution, w: _Scratch | None = None) -> tuple[NDArray, NDArray]:
     """The exact full Jacobian [z, p_P, phi_P, inputs] at a converged solution, and the
     segment transition matrices of the same evaluation.
 
     What ``solve._evaluate(robot, sol.state.copy(), problem, ws, jac=True)`` leaves in
     ``ws.J`` and ``ws.Phi`` (tests/analysis/test_jacobian.py checks they are equal), without
-    the solver workspace, the residual norms and the merit: one call of the kernel.
+    the solver workspace, the residual norms and the merit: one call of the kernel. With
+    ``w`` (a :class:`_Scratch`) J and the kernel's other outputs are written into its
+    buffers (J is then overwritten by the next call in the thread); Phi is always new.
     """
     _check(robot, sol)
     lay = robot._layout
     c = _constants(robot)
     st = sol.state
-    pos, dpos, length, dlength = robot.base_frames(st.inputs)
-    if not length.min() > 0:  # pragma: no cover - (False for NaN too)
+    N, S, nr = lay.n_rods, lay.n_segments, c.nr
+    if w is None:
+        pos, dpos, length, dlength = robot.base_frames(st.inputs)
+        nodes = st.nodes.copy()
+        J = np.empty((nr, nr + c.n))  # zeroed by the kernel in MODE_FRESH
+        res, defects, tips = np.empty(nr), np.empty((N, max(S - 1, 0), 12)), np.empty((N, 13))
+    else:
+        pos, dpos, length, dlength = w.pos, w.dpos, w.length, w.dlength
+        _K.base_frames(st.inputs, lay.kind, lay.rod_input, lay.origin, lay.direction,
+                       lay.normal, lay.arm, lay.rod_length, pos, dpos, length, dlength)
+        nodes, J = w.nodes, w.J
+        np.copyto(nodes, st.nodes)
+        res, defects, tips = w.res, w.defects, w.tips
+    if not all(map(_POSITIVE, length.tolist())):  # pragma: no cover - (NaN too)
         raise ValueError("the solution's rod lengths are not positive")
-    nodes = st.nodes.copy()
     nodes[:, 0, 0:3] = pos
     nodes[:, 0, 3:7] = lay.base_q
-    N, S, nr = lay.n_rods, lay.n_segments, c.nr
-    J = np.empty((nr, nr + c.n))  # zeroed by the kernel in MODE_FRESH
     Phi = np.empty((N, S, 12, 13))  # every segment written in MODE_FRESH
     robot._kern.robot_linearize(
         nodes, length / S, dlength / S, lay.n_steps, lay.n_steps, lay.prm, lay.rod_input,
         dpos, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
         st.position, st.rotation, sol.force + lay.gravity_force, sol.moment, lay.Ls, c.n,
-        _K.MODE_FRESH, np.empty(nr), np.empty((N, max(S - 1, 0), 12)), J, Phi,
-        np.empty((N, 13)),
+        _K.MODE_FRESH, res, defects, J, Phi, tips,
     )
     return J, Phi
 
@@ -286,7 +298,8 @@ def sensitivities(robot, sol: Solution) -> Sensitivities:
                          _jacobians=(lu, J, c, sol.kind))
 
 
-def _pose_sensitivities(robot, sol: Solution, J: NDArray, c: _Constants):
+def _pose_sensitivities(robot, sol: Solution, J: NDArray, c: _Constants,
+                        w: _Scratch | None = None):
     """The linear algebra of :func:`sensitivities` in one kernel call
     (``robot._kern.sensitivity_solve``).
 
@@ -296,18 +309,19 @@ def _pose_sensitivities(robot, sol: Solution, J: NDArray, c: _Constants):
     the same manifold: with the principal pose fixed, d(inputs) = T_P^-1 d(principal), the
     other pose components follow with the FK rows; the stiffness is the inverse of the
     compliance. Returns (P, T_P^-1, stiffness, d(quaternion)/d(inputs), d(parasitic)/d(position),
-    (LU, piv)) with P (6, n + 6) = d(pose)/d(inputs, wrench) in SI.
+    (LU, piv)) with P (6, n + 6) = d(pose)/d(inputs, wrench) in SI, in new arrays, or in the
+    buffers of ``w`` (a :class:`_Scratch`) if given.
     Raises numpy.linalg.LinAlgError if the FK Jacobian or T_P is singular; a singular
     compliance gives an infinite stiffness.
     """
     nr, n, k = c.nr, c.n, c.n_principal
-    LU = np.empty((nr, nr))
-    piv = np.zeros(nr, dtype=np.int64)
-    P = np.empty((6, n + 6))
-    din_dpose = np.empty((n, k))
-    stiffness = np.empty((6, 6))
-    dq = np.empty((4, n))
-    dpar = np.empty((3, 3))
+    if w is None:
+        LU, piv = np.empty((nr, nr)), np.zeros(nr, dtype=np.int64)
+        P, din_dpose, stiffness = np.empty((6, n + 6)), np.empty((n, k)), np.empty((6, 6))
+        dq, dpar = np.empty((4, n)), np.empty((3, 3))
+    else:
+        LU, piv, P, din_dpose, stiffness, dq, dpar = (w.LU, w.piv, w.P, w.Tinv, w.Kst, w.dq,
+                                                       w.dpar)
     status = robot._kern.sensitivity_solve(J, c.u_fk, c.u_pose_flat, robot._layout.Ls, k,
                                            sol.quaternion, LU, piv, P, din_dpose, stiffness,
                                            dq, dpar)
@@ -369,37 +383,92 @@ def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeas
     >>> bool(np.allclose(meas.JT_singular_values, ref.JT_singular_values, rtol=1e-9))
     True
     """
-    from ..solve import _Linearization
-
     if sol.kind != "inverse":
         raise ValueError(f"an IK solution is needed, got a {sol.kind!r} one")
-    J, Phi = _linearize(robot, sol)
     c = _constants(robot)
-    P, _, _, _, _, (LU, piv) = _pose_sensitivities(robot, sol, J, c)
-    J_T = P[:3, :c.n]
-    Ai = J[:, c.icol] * c.u_ik
-    # the IK Jacobian factorised by the solver's own compiled LU (what its Newton loop would
-    # store); numpy for the SVDs (scipy's LAPACK brings a second multi-threaded OpenBLAS
-    # whose idle threads slowed the compiled solver down)
-    lu_ik = Ai.copy()
-    piv_ik = np.zeros(len(lu_ik), dtype=np.int64)
-    regular = bool(_K.lu_factor(lu_ik, piv_ik))
-    ik_sign = _lu_det_sign(lu_ik, piv_ik) if regular else int(np.linalg.slogdet(Ai)[0])
-    fk = (_lu_det_sign(LU, piv), *_sv_measures(J[:, :c.nr] * c.u_fk))
-    ik = (ik_sign, *_sv_measures(Ai))
-    if ik[0] == 0:
+    w = _scratch(robot, c)
+    J, Phi = _linearize(robot, sol, w)
+    P, _, _, _, _, (LU, piv) = _pose_sensitivities(robot, sol, J, c, w)
+    fk_sign = _lu_sign(LU, piv)
+    # J scaled once: its first nr columns are the FK solver Jacobian, the IK columns the IK one
+    Js = np.multiply(J, w.units, out=w.Js)
+    Ai = Js[:, c.icol]
+    svd = np.linalg.svd
+    sv = svd(Js[:, :c.nr], compute_uv=False).tolist()
+    fk_min, fk_cond = sv[-1], (sv[0] / sv[-1] if sv[-1] > 0 else _INF)
+    sv = svd(Ai, compute_uv=False).tolist()
+    ik_min, ik_cond = sv[-1], (sv[0] / sv[-1] if sv[-1] > 0 else _INF)
+    # the IK Jacobian factorised (in place: Ai becomes the LU) by the solver's own compiled
+    # LU (what its Newton loop would store); numpy for the SVDs (scipy's LAPACK brings a
+    # second multi-threaded OpenBLAS whose idle threads slowed the compiled solver down)
+    piv_ik = np.zeros(len(Ai), dtype=np.int64)
+    regular = bool(_K.lu_factor(Ai, piv_ik))
+    ik_sign = _lu_sign(Ai, piv_ik) if regular else int(np.linalg.slogdet(Js[:, c.icol])[0])
+    if ik_sign == 0:
         raise np.linalg.LinAlgError("Singular matrix")  # as sensitivities' solve raises
-    svT = np.linalg.svd(J_T, compute_uv=False)
+    svT = svd(P[:3, :c.n], compute_uv=False)
+    lo = float(svT[-1])
     meas = SingularityMeasures(
-        det_sign=ik[0], min_singular_value=ik[1], condition_number=ik[2],
-        fk_det_sign=fk[0], fk_min_singular_value=fk[1], fk_condition_number=fk[2],
-        ik_det_sign=ik[0], ik_min_singular_value=ik[1], ik_condition_number=ik[2],
-        JT_singular_values=svT,
-        JT_condition_number=float(svT[0] / svT[-1]) if svT[-1] > 0 else float("inf"),
-    )
+        ik_sign, ik_min, ik_cond, fk_sign, fk_min, fk_cond, ik_sign, ik_min, ik_cond, svT,
+        float(svT[0]) / lo if lo > 0 else _INF)
     if not regular:  # the compiled solver would not accept it either
         return meas, None
-    return meas, _Linearization("inverse", Phi, (lu_ik, piv_ik))
+    return meas, _Linearization("inverse", Phi, (Ai, piv_ik))
+
+
+_INF = float("inf")
+_POSITIVE = (0.0).__lt__  # x > 0, False for NaN
+_ARANGE: dict[int, NDArray] = {}
+
+
+def _lu_sign(lu: NDArray, piv: NDArray) -> int:
+    """:func:`_lu_det_sign` with fewer NumPy calls: the sign of the product of the pivots
+    (IEEE keeps it through overflow and underflow); a product that is zero or not finite
+    (a zero or NaN pivot, or an over- or underflow) takes :func:`_lu_det_sign` itself."""
+    p = math.prod(lu.diagonal().tolist())
+    if p == 0.0 or not math.isfinite(p):
+        return _lu_det_sign(lu, piv)
+    n = len(piv)
+    ar = _ARANGE.get(n)
+    if ar is None:
+        ar = _ARANGE[n] = np.arange(n)
+    odd = (int(np.count_nonzero(piv != ar)) + (p < 0.0)) % 2
+    return -1 if odd else 1
+
+
+class _Scratch:
+    """Buffers of :func:`singularity_and_linearization` that do not outlive a call
+    (memoised on the robot, one set per thread; every one is written in full before it is
+    read)."""
+
+    def __init__(self, robot, c: _Constants) -> None:
+        lay = robot._layout
+        N, S, nr, n, k = lay.n_rods, lay.n_segments, c.nr, c.n, c.n_principal
+        self.nodes = np.empty((N, S, 13))
+        self.pos, self.dpos = np.empty((N, 3)), np.empty((N, 3))
+        self.length, self.dlength = np.empty(N), np.empty(N)
+        self.J = np.empty((nr, nr + n))
+        self.Js = np.empty((nr, nr + n))
+        self.units = _column_units(robot)
+        self.res = np.empty(nr)
+        self.defects = np.empty((N, max(S - 1, 0), 12))
+        self.tips = np.empty((N, 13))
+        self.LU = np.empty((nr, nr))
+        self.piv = np.zeros(nr, dtype=np.int64)
+        self.P = np.empty((6, n + 6))
+        self.Tinv = np.empty((n, k))
+        self.Kst = np.empty((6, 6))
+        self.dq = np.empty((4, n))
+        self.dpar = np.empty((3, 3))
+
+
+def _scratch(robot, c: _Constants) -> _Scratch:
+    """The calling thread's :class:`_Scratch` of ``robot`` (the kernels release the GIL)."""
+    per_thread = robot.__dict__.setdefault("_singularity_scratch", {})
+    w = per_thread.get(get_ident())
+    if w is None:
+        w = per_thread[get_ident()] = _Scratch(robot, c)
+    return w
 
 
 def _omega_quat(w: NDArray, e: NDArray) -> NDArray:

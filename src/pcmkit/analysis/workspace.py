@@ -54,10 +54,15 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
+from threading import get_ident
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from ..rod import _kernels as K
+from ..solution import Solution, SolverState
+from .jacobian import sensitivities, singularity_and_linearization
 
 __all__ = [
     "PAPER_LOAD_CASES",
@@ -93,6 +98,7 @@ SOLVER_STATUSES: tuple[str, ...] = (
     "continuation_failed", "input_out_of_range", "not_finite", "other",
 )
 _STATUS = {name: k for k, name in enumerate(SOLVER_STATUSES)}
+_GRID_LIMIT, _OTHER = _CODE["grid_limit"], _STATUS["other"]
 
 #: Limits the wavefront can enforce (all by default).
 LIMITS: tuple[str, ...] = ("actuator_range", "joint_tilt", "strain_limit")
@@ -268,7 +274,7 @@ def _default_radius(robot) -> float:
 # ---------------------------------------------------------------------------------------------
 
 
-@dataclass
+@dataclass(slots=True)
 class _Point:
     """What the wavefront keeps of one visited point."""
 
@@ -284,11 +290,21 @@ class _Point:
     solve_seconds: float = 0.0  # of ``seconds``: the IK solve (the rest: measures, checks)
 
 
+def _input_bounds(robot) -> list[tuple[float, float]]:
+    """The input ranges widened by 1e-12, as Python floats (memoised on the robot)."""
+    bounds = robot.__dict__.get("_workspace_input_bounds")
+    if bounds is None:
+        lim = robot.input_limits
+        bounds = robot.__dict__["_workspace_input_bounds"] = list(zip(
+            (lim[:, 0] - 1e-12).tolist(), (lim[:, 1] + 1e-12).tolist(), strict=True))
+    return bounds
+
+
 def _limits_reason(robot, sol, limits: tuple[str, ...]) -> str | None:
     if "actuator_range" in limits:
-        lim = robot.input_limits
-        if np.any(sol.inputs < lim[:, 0] - 1e-12) or np.any(sol.inputs > lim[:, 1] + 1e-12):
-            return "actuator_range"
+        for x, (lo, hi) in zip(sol.inputs.tolist(), _input_bounds(robot), strict=True):
+            if x < lo or x > hi:
+                return "actuator_range"
     if "joint_tilt" in limits:
         for rod, tilt in zip(robot.design.rods, sol.joint_tilt, strict=True):
             if rod.tilt_limit is not None and tilt > rod.tilt_limit:
@@ -296,6 +312,12 @@ def _limits_reason(robot, sol, limits: tuple[str, ...]) -> str | None:
     if "strain_limit" in limits and not sol.within_material_limits:
         return "strain_limit"
     return None
+
+
+def _nanmin(a: NDArray) -> float:
+    """``np.nanmin`` of a few numbers (NaN if all are NaN, without the warning)."""
+    finite = [x for x in a.tolist() if x == x]
+    return min(finite) if finite else math.nan
 
 
 def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions
@@ -307,8 +329,6 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions
     transition matrices) for the warm starts of the point's neighbours (None if the point
     did not converge or that Jacobian is singular).
     """
-    from .jacobian import sensitivities, singularity_and_linearization
-
     if not sol.converged:
         return "not_converged", {}, None
     lin = None
@@ -319,28 +339,34 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions
             sing, lin = singularity_and_linearization(robot, sol)
     except (ValueError, np.linalg.LinAlgError):
         return "singular_condition", {}, None
-    sv = np.full(3, np.nan)
-    sv[:len(sing.JT_singular_values)] = sing.JT_singular_values[:3]
+    sv = sing.JT_singular_values
+    if sv.shape != (3,):
+        sv = np.full(3, np.nan)
+        sv[:len(sing.JT_singular_values)] = sing.JT_singular_values[:3]
+    # the Solution's arrays are its own (a solve copies the state it starts from): no copies
+    det_sign = int(sing.ik_det_sign)
+    condition = float(sing.ik_condition_number)
     values = {
-        "inputs": np.array(sol.inputs, dtype=float),
-        "quaternion": np.array(sol.quaternion, dtype=float),
+        "inputs": sol.inputs,
+        "quaternion": sol.quaternion,
         "parasitic_angle": float(sol.parasitic_angle),
         "tilt": float(sol.tilt),
         "JT_singular_values": sv,
         "JT_condition_number": float(sing.JT_condition_number),
-        "ik_condition_number": float(sing.ik_condition_number),
+        "ik_condition_number": condition,
         "ik_min_singular_value": float(sing.ik_min_singular_value),
         "fk_condition_number": float(sing.fk_condition_number),
-        "ik_det_sign": int(sing.ik_det_sign),
+        "ik_det_sign": det_sign,
         "max_strain": _max_strain(robot, sol, opts.limits),
-        "joint_tilt": np.array(sol.joint_tilt, dtype=float),
+        "joint_tilt": sol.joint_tilt,
     }
     pv = parent.values if parent is not None else None
-    if pv is not None and values["ik_det_sign"] != pv["ik_det_sign"]:
+    if pv is not None and det_sign != pv["ik_det_sign"]:
         return "singular_det", values, lin
-    if not values["ik_condition_number"] <= opts.max_condition:
+    if not condition <= opts.max_condition:
         return "singular_condition", values, lin
-    if pv is not None and np.nanmin(sv) < opts.jt_drop_ratio * np.nanmin(pv["JT_singular_values"]):
+    if pv is not None and (_nanmin(sv) < opts.jt_drop_ratio
+                           * _nanmin(pv["JT_singular_values"])):
         return "singular_jt", values, lin
     reason = _limits_reason(robot, sol, opts.limits)
     return reason or "reachable", values, lin
@@ -353,32 +379,40 @@ def _max_strain(robot, sol, limits: tuple[str, ...]) -> NDArray[np.float64]:
         return np.array(sol.max_strain, dtype=float)
     lay = robot._layout
     st = sol.state
-    _, _, length, _ = robot.base_frames(st.inputs)
-    kp = lay.n_segments * lay.n_steps + 1
-    N = lay.n_rods
-    Y = np.empty((N, kp, 13))
-    strain = np.empty((N, kp))
-    curv = np.empty((N, kp, 3))
-    robot._kern.rod_shapes(st.nodes, length / lay.n_segments, lay.n_steps, lay.prm,
-                           lay.outer_radius, Y, strain, curv)
-    return strain.max(axis=1)
+    per_thread = robot.__dict__.setdefault("_workspace_strain_scratch", {})
+    w = per_thread.get(get_ident())  # one set per thread: the kernels release the GIL
+    if w is None:  # buffers the kernels write in full; only the strains' maxima are kept
+        N, kp = lay.n_rods, lay.n_segments * lay.n_steps + 1
+        w = per_thread[get_ident()] = (
+            np.empty((N, 3)), np.empty((N, 3)), np.empty(N), np.empty(N),
+            np.empty((N, kp, 13)), np.empty((N, kp)), np.empty((N, kp, 3)))
+    pos, dpos, length, dlength, Y, strain, curv = w
+    K.base_frames(st.inputs, lay.kind, lay.rod_input, lay.origin, lay.direction, lay.normal,
+                  lay.arm, lay.rod_length, pos, dpos, length, dlength)  # robot.base_frames
+    robot._kern.rod_shapes(st.nodes, np.divide(length, lay.n_segments, out=length),
+                           lay.n_steps, lay.prm, lay.outer_radius, Y, strain, curv)
+    return np.maximum.reduce(strain, axis=1)  # strain.max(axis=1)
 
 
 def _with_linearization(sol, lin):
     """``sol`` as the warm start of its neighbours: its stored linearisation replaced by
-    ``lin`` (exact at ``sol``; kept as it is if None), without the solver's history."""
-    from dataclasses import replace
+    ``lin`` (exact at ``sol``; kept as it is if None), without the solver's history.
 
+    A new Solution sharing ``sol``'s arrays (nothing of it is written in place: a solve
+    copies the state it starts from); ``sol`` itself is left as it is.
+    """
     if _REFERENCE_PATH or sol.state is None:
         return sol
-    state = sol.state.copy()
-    if lin is not None:
-        state.lin = lin
+    st = sol.state
     # no extrapolated start from the solver's history: each point is one Newton solve from
     # its parent (measured: a predictor with a fallback solve costs more here than it
     # saves, the failing points pay twice)
-    state.prev = None
-    return replace(sol, state=state)
+    state = SolverState(st.nodes, st.position, st.rotation, st.inputs, st.layout_key,
+                        st.lin if lin is None else lin, None)
+    new = object.__new__(Solution)  # dataclasses.replace without its per-field overhead
+    new.__dict__.update(sol.__dict__)
+    new.__dict__["state"] = state
+    return new
 
 
 def _orientation(robot, opts: WavefrontOptions):
@@ -472,34 +506,33 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
     front: dict[tuple[int, int], Any] = {}   # accepted points whose neighbours are pending
     queue: deque[tuple[int, int]] = deque()
 
-    def warm(x: float, y: float, guess):
-        kw: dict[str, Any] = {"force": force, "moment": moment, "enforce_limits": False,
-                              "guess": guess, "max_iterations": opts.max_iterations,
-                              "max_jacobians": int(opts.max_jacobians),
-                              "max_continuation_steps": 0}
-        if orientation is not None:
-            kw["orientation"] = orientation
-        return robot.inverse([x, y, z], **kw)
+    warm_kw: dict[str, Any] = {"force": force, "moment": moment, "enforce_limits": False,
+                               "max_iterations": opts.max_iterations,
+                               "max_jacobians": int(opts.max_jacobians),
+                               "max_continuation_steps": 0}
+    if orientation is not None:
+        warm_kw["orientation"] = orientation
+    inverse = robot.inverse
+    clock = time.perf_counter
+    r2 = radius * radius * (1 + 1e-12)
 
     def visit(i: int, j: int, parent: _Point | None, guess) -> bool:
         x, y = i * h, j * h
-        if x * x + y * y > radius * radius * (1 + 1e-12):
-            pt = _Point(i, j, _CODE["grid_limit"],
-                        parent=(0, 0) if parent is None else (parent.i - i, parent.j - j))
+        offset = (0, 0) if parent is None else (parent.i - i, parent.j - j)
+        if x * x + y * y > r2:
+            pt = _Point(i, j, _GRID_LIMIT, parent=offset)
             points.append(pt)
             seen[(i, j)] = pt
             return False
-        t0 = time.perf_counter()
+        t0 = clock()
         if guess is None:
             sol = _cold_solve(robot, [x, y, z], load, orientation)
         else:
-            sol = warm(x, y, guess)
-        t1 = time.perf_counter()
+            sol = inverse([x, y, z], guess=guess, **warm_kw)
+        t1 = clock()
         reason, values, lin = _assess(robot, sol, parent, opts)
-        pt = _Point(i, j, _CODE[reason], _STATUS.get(sol.status, _STATUS["other"]),
-                    int(sol.iterations),
-                    (0, 0) if parent is None else (parent.i - i, parent.j - j),
-                    time.perf_counter() - t0, values or None,
+        pt = _Point(i, j, _CODE[reason], _STATUS.get(sol.status, _OTHER), int(sol.iterations),
+                    offset, clock() - t0, values or None,
                     int(sol.jacobian_evaluations) + (1 if values else 0), t1 - t0)
         if reason == "reachable":
             front[(i, j)] = _with_linearization(sol, lin)
