@@ -85,6 +85,9 @@ FRESH_RETRY = 4
 # 4 iterations, keops-delta unloaded FK 0.126 / 0.137 / 0.128 ms, the other paths unchanged.
 CHORD_EXPENSIVE = 4
 PREDICTOR_MAX_RATIO = 2.0  # ... and is at most this many times longer
+# SolverState.prev of a start that keeps no predictor history (the workspace wavefront: each
+# point is one Newton solve from its parent, and building the history costs ~20 us a solve)
+NO_HISTORY = ("none",)
 
 
 @dataclass
@@ -436,6 +439,9 @@ def _prepare(robot, st: SolverState, prob: _Problem,
     """
     new = st.copy()
     predicted = False
+    if st.prev is NO_HISTORY:  # the result keeps none either (see _remember_start)
+        _set_targets(new, prob)
+        return new, predicted
     if not USE_PREDICTOR:
         new.prev = None
         _set_targets(new, prob)
@@ -497,6 +503,8 @@ def _remember_start(robot, start: SolverState, start_prob: _Problem | None,
                     result_state: SolverState) -> None:
     """Append a converged solve to its chain's history (see :func:`_prepare`)."""
     pending = result_state.prev
+    if pending is NO_HISTORY:
+        return
     result_state.prev = None
     if pending is None or pending[0] != "pending":
         return

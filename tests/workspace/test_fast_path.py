@@ -66,7 +66,10 @@ def test_handed_over_linearization_is_exact_at_the_point(keops, force):
     _, lin = singularity_and_linearization(keops, sol)
     warm = W._with_linearization(sol, lin)
     assert warm.state.lin is lin and sol.state.lin is not lin  # the original is untouched
-    assert warm.state.prev is None  # one Newton solve from the parent, no extrapolation
+    # one Newton solve from the parent, no extrapolation, and no history kept for one
+    from pcmkit.solve import NO_HISTORY
+
+    assert warm.state.prev is NO_HISTORY
     # the transition matrices and the factorised IK Jacobian of a fresh evaluation there
     from pcmkit import solve as S
 
@@ -200,3 +203,22 @@ def test_measures_in_threads_are_those_of_one_thread(keops):
             np.testing.assert_array_equal(getattr(meas, name), getattr(rmeas, name), name)
         np.testing.assert_array_equal(lin.Phi, rlin.Phi)
         np.testing.assert_array_equal(lin.lu[0], rlin.lu[0])
+
+
+def test_no_history_start_gives_the_plain_solve(keops):
+    """A start marked NO_HISTORY solves exactly as one without history (no extrapolation
+    either way) and its result keeps no history for the next solve."""
+    from pcmkit.solve import NO_HISTORY
+
+    sol = keops.inverse([0.02, -0.01, 0.46])
+    _, lin = singularity_and_linearization(keops, sol)
+    warm = W._with_linearization(sol, lin)
+    plain = W._with_linearization(sol, lin)
+    plain.state.prev = None
+    a = keops.inverse([0.03, -0.01, 0.46], guess=warm)
+    b = keops.inverse([0.03, -0.01, 0.46], guess=plain)
+    assert a.converged and b.converged
+    np.testing.assert_array_equal(a.inputs, b.inputs)
+    np.testing.assert_array_equal(a.quaternion, b.quaternion)
+    assert a.state.prev is NO_HISTORY
+    assert b.state.prev is not None and b.state.prev[0] == "inverse"

@@ -62,6 +62,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..rod import _kernels as K
 from ..solution import Solution, SolverState
+from ..solve import NO_HISTORY
 from .jacobian import sensitivities, singularity_and_linearization
 
 __all__ = [
@@ -408,7 +409,7 @@ def _with_linearization(sol, lin):
     # its parent (measured: a predictor with a fallback solve costs more here than it
     # saves, the failing points pay twice)
     state = SolverState(st.nodes, st.position, st.rotation, st.inputs, st.layout_key,
-                        st.lin if lin is None else lin, None)
+                        st.lin if lin is None else lin, NO_HISTORY)
     new = object.__new__(Solution)  # dataclasses.replace without its per-field overhead
     new.__dict__.update(sol.__dict__)
     new.__dict__["state"] = state
