@@ -120,6 +120,8 @@ def main() -> None:
                         help="comma list, 'all' or 'none' (default actuator_range, as the paper)")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (all cores)")
     parser.add_argument("--max-iterations", type=int, default=12)
+    parser.add_argument("--max-jacobians", type=int, default=4,
+                        help="fresh Jacobians per warm-started point (4, the default of the API)")
     parser.add_argument("--quick", action="store_true",
                         help="only the same-run comparison on 3 planes about the home height")
     parser.add_argument("--no-compare", action="store_true", help="skip the comparison")
@@ -129,7 +131,8 @@ def main() -> None:
               else tuple(args.limits.split(",")))
     robot = pcmkit.load_design(args.design)
     robot.forward(robot.home_inputs)  # load the compiled kernels before timing
-    opts = WavefrontOptions(args.step, limits=limits, max_iterations=args.max_iterations)
+    opts = WavefrontOptions(args.step, limits=limits, max_iterations=args.max_iterations,
+                            max_jacobians=args.max_jacobians)
     z0 = float(robot.home_solution().position[2])
     if not args.no_compare:
         zs = z0 + np.array([-1, 0, 1]) * args.step
@@ -145,7 +148,7 @@ def main() -> None:
     stats: dict = {}
     t1 = time.perf_counter()
     ds = workspace(robot, z, args.step, limits=limits, max_iterations=args.max_iterations,
-                   jobs=args.jobs, stats=stats)
+                   max_jacobians=args.max_jacobians, jobs=args.jobs, stats=stats)
     wall = time.perf_counter() - t1
     jobs = args.jobs or os.cpu_count()
     reach = int(ds["reachable"].sum())
@@ -164,7 +167,8 @@ def main() -> None:
           f"the measures of a converged point; {stats['jacobians_failed']} of "
           f"{stats['jacobians']} on points that fail)")
     print(f"mean Newton iterations per point: {stats['mean_iterations']:.2f} (converged points "
-          f"{stats['mean_iterations_converged']:.2f}; cap {args.max_iterations})")
+          f"{stats['mean_iterations_converged']:.2f}; cap {args.max_iterations} iterations, "
+          f"{args.max_jacobians} fresh Jacobians)")
     share = stats["seconds_failed"] / stats["seconds_points"] if stats["seconds_points"] else 0
     print(f"share of the solve time spent on points that fail: {100 * share:.1f} %")
 

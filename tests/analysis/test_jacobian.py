@@ -341,8 +341,8 @@ def test_lu_det_sign_is_the_determinants_sign():
 
 
 def test_sensitivity_solve_kernel_equals_its_numpy_twin(solutions):
-    """The compiled sensitivity core and the NumPy twin agree on real Jacobians (same
-    pivots, results to rounding)."""
+    """The compiled sensitivity core and the NumPy twin agree on real Jacobians (results to
+    rounding)."""
     from pcmkit.analysis import jacobian as Jm
     from pcmkit.rod import _kernels as K
     from pcmkit.rod import reference as REF
@@ -361,7 +361,7 @@ def test_sensitivity_solve_kernel_equals_its_numpy_twin(solutions):
             outs.append((status, out))
         (s1, o1), (s2, o2) = outs
         assert s1 == s2 == 0
-        np.testing.assert_array_equal(o1[1], o2[1])
+        # (the pivots may differ where two candidates tie to an ulp: compare the solves)
         n_out = 5 if c.n_principal == 3 else 4  # d(parasitic)/d(position): position robots
         for a, b in zip(o1[2:2 + n_out], o2[2:2 + n_out], strict=True):
             assert _rel(a, b) < 1e-10

@@ -340,3 +340,22 @@ def test_rod_shapes_are_the_solver_states(name):
     for i in range(N):
         y = K.integrate(nodes[i, S - 1], length[i] / S, ns, lay.prm[i], empty)
         np.testing.assert_allclose(y[rows], tips[i, rows], rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("load", [(0.0, 0.0, 0.0), (0.1, -0.2, 0.3)])
+def test_kirchhoff_transition_lanes_are_independent(load):
+    """The Kirchhoff tangent stages (_kstage*) integrate the columns in vector lanes of fixed
+    blocks: a column's result does not depend on its lane or block (c0 = 0 with a load puts
+    10 columns into two blocks, c0 = 3 seven into one), nor on the work buffer passed."""
+    prm = rod_parameters(EI, GJ, EA, 0.38 * EA, load, "kirchhoff")
+    for _ in range(3):
+        y0 = _random_state()
+        y_all, P_all = _transition(y0, 0.2, 10, prm, 0, 10, False)
+        y_sub, P_sub = _transition(y0, 0.2, 10, prm, 3, 10, False)
+        np.testing.assert_array_equal(y_all, y_sub)
+        np.testing.assert_array_equal(P_all[:, 6:], P_sub[:, 6:])
+        yk, Pk = np.empty(13), np.empty((12, 13))
+        K._transition_ws(y0, 0.2, 10, prm, yk, Pk, 0, 10, False, np.empty((3, 13, 10)),
+                         np.empty((4, 13)), np.full(K.KWORK, np.nan))
+        np.testing.assert_array_equal(Pk, P_all)
+        np.testing.assert_array_equal(yk, y_all)

@@ -295,6 +295,274 @@ def _stage(y, W, c0, c1, prm, inv_len, len_col, dy, W0, Wout, Acc, a, kind):
                 Wout[r, L] += a * e
 
 
+# Kirchhoff tangent stage: v = e3, so p' = R e3 (R's third column), dp' = R (om x e3) =
+# om1 R e1 - om0 R e2, and no dn terms in dp'. The tangent columns live in one flat buffer T:
+# blocks of KB lanes (columns), each block holding four slots (W, Wt, Wu, Acc) of N_STATE rows
+# (row r of lane c of slot s in block b at (4 b + s) KBLOCK + r KB + c). A block's column
+# loop has the fixed trip count KB and no branch, and the slots are compile-time constants of
+# each stage variant, so LLVM sees that inputs and outputs do not overlap and vectorises the
+# loop across the columns without runtime checks (padding lanes carry zeros).
+KB = 8  # lanes (tangent columns) per block
+KBLOCK = N_STATE * KB  # floats per slot
+KSW, KST, KSU, KSA = 0, 1, 2, 3  # slots: W (step start), Wt, Wu (stage values), Acc
+KWORK = 2 * 4 * KBLOCK  # _transition_kh buffer: two blocks (up to 16 columns)
+
+
+def _make_kstage(kind, s_in, s_out):
+    """The Kirchhoff tangent stage for one RK4 stage ``kind`` (a compile-time constant):
+    kind 0 (first stage): Acc = d, Wout = W0 + a d; kind 1 (middle): Acc += 2 d,
+    Wout = W0 + a d; kind 2 (last): W0 += a (Acc + d) (Wout unused), with W0 the slot W,
+    the stage's tangents in slot s_in and Wout the slot s_out. Arithmetic per column as
+    _stage's with v = e3."""
+    o_in = s_in * KBLOCK
+    o_out = (KSW if kind == 2 else s_out) * KBLOCK
+    o_w0 = KSW * KBLOCK
+    o_acc = KSA * KBLOCK
+
+    @njit(**_JIT)
+    def kstage(y, T, nb, k0, k1, k2, f0, f1, f2, lane_len, blk_len, inv_len, dy, a):
+        w, x, yq, z = y[3], y[4], y[5], y[6]
+        s, R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rot(w, x, yq, z)
+        n0, n1, n2 = y[7], y[8], y[9]
+        m0, m1, m2 = y[10], y[11], y[12]
+        mb0 = R00 * m0 + R10 * m1 + R20 * m2
+        mb1 = R01 * m0 + R11 * m1 + R21 * m2
+        mb2 = R02 * m0 + R12 * m1 + R22 * m2
+        u0 = k0 * mb0
+        u1 = k1 * mb1
+        u2 = k2 * mb2
+        dy[0] = R02
+        dy[1] = R12
+        dy[2] = R22
+        dy[3] = 0.5 * (-x * u0 - yq * u1 - z * u2)
+        dy[4] = 0.5 * (w * u0 + yq * u2 - z * u1)
+        dy[5] = 0.5 * (w * u1 - x * u2 + z * u0)
+        dy[6] = 0.5 * (w * u2 + x * u1 - yq * u0)
+        dy[7] = -f0
+        dy[8] = -f1
+        dy[9] = -f2
+        dy[10] = -(R12 * n2 - R22 * n1)
+        dy[11] = -(R22 * n0 - R02 * n2)
+        dy[12] = -(R02 * n1 - R12 * n0)
+        s2 = 2.0 * s
+        for b in range(nb):
+            base = 4 * KBLOCK * b
+            i_in = base + o_in
+            i_w0 = base + o_w0
+            i_out = base + o_out
+            i_acc = base + o_acc
+            for c in range(KB):
+                dw = T[i_in + 3 * KB + c]
+                dx = T[i_in + 4 * KB + c]
+                dyy = T[i_in + 5 * KB + c]
+                dz = T[i_in + 6 * KB + c]
+                dn0 = T[i_in + 7 * KB + c]
+                dn1 = T[i_in + 8 * KB + c]
+                dn2 = T[i_in + 9 * KB + c]
+                dm0 = T[i_in + 10 * KB + c]
+                dm1 = T[i_in + 11 * KB + c]
+                dm2 = T[i_in + 12 * KB + c]
+                om0 = s2 * (w * dx - x * dw - yq * dz + z * dyy)
+                om1 = s2 * (w * dyy - yq * dw - z * dx + x * dz)
+                om2 = s2 * (w * dz - z * dw - x * dyy + yq * dx)
+                du0 = k0 * (mb1 * om2 - mb2 * om1 + R00 * dm0 + R10 * dm1 + R20 * dm2)
+                du1 = k1 * (mb2 * om0 - mb0 * om2 + R01 * dm0 + R11 * dm1 + R21 * dm2)
+                du2 = k2 * (mb0 * om1 - mb1 * om0 + R02 * dm0 + R12 * dm1 + R22 * dm2)
+                # dp' = R (om x e3) = om1 R e1 - om0 R e2
+                dp0 = R00 * om1 - R01 * om0
+                dp1 = R10 * om1 - R11 * om0
+                dp2 = R20 * om1 - R21 * om0
+                d3 = 0.5 * (-dx * u0 - dyy * u1 - dz * u2 - x * du0 - yq * du1 - z * du2)
+                d4 = 0.5 * (dw * u0 + dyy * u2 - dz * u1 + w * du0 + yq * du2 - z * du1)
+                d5 = 0.5 * (dw * u1 - dx * u2 + dz * u0 + w * du1 - x * du2 + z * du0)
+                d6 = 0.5 * (dw * u2 + dx * u1 - dyy * u0 + w * du2 + x * du1 - yq * du0)
+                d10 = -(dp1 * n2 - dp2 * n1 + R12 * dn2 - R22 * dn1)
+                d11 = -(dp2 * n0 - dp0 * n2 + R22 * dn0 - R02 * dn2)
+                d12 = -(dp0 * n1 - dp1 * n0 + R02 * dn1 - R12 * dn0)
+                if kind == 0:
+                    T[i_acc + c] = dp0
+                    T[i_acc + KB + c] = dp1
+                    T[i_acc + 2 * KB + c] = dp2
+                    T[i_acc + 3 * KB + c] = d3
+                    T[i_acc + 4 * KB + c] = d4
+                    T[i_acc + 5 * KB + c] = d5
+                    T[i_acc + 6 * KB + c] = d6
+                    T[i_acc + 10 * KB + c] = d10
+                    T[i_acc + 11 * KB + c] = d11
+                    T[i_acc + 12 * KB + c] = d12
+                elif kind == 1:
+                    T[i_acc + c] += 2.0 * dp0
+                    T[i_acc + KB + c] += 2.0 * dp1
+                    T[i_acc + 2 * KB + c] += 2.0 * dp2
+                    T[i_acc + 3 * KB + c] += 2.0 * d3
+                    T[i_acc + 4 * KB + c] += 2.0 * d4
+                    T[i_acc + 5 * KB + c] += 2.0 * d5
+                    T[i_acc + 6 * KB + c] += 2.0 * d6
+                    T[i_acc + 10 * KB + c] += 2.0 * d10
+                    T[i_acc + 11 * KB + c] += 2.0 * d11
+                    T[i_acc + 12 * KB + c] += 2.0 * d12
+                else:
+                    dp0 += T[i_acc + c]
+                    dp1 += T[i_acc + KB + c]
+                    dp2 += T[i_acc + 2 * KB + c]
+                    d3 += T[i_acc + 3 * KB + c]
+                    d4 += T[i_acc + 4 * KB + c]
+                    d5 += T[i_acc + 5 * KB + c]
+                    d6 += T[i_acc + 6 * KB + c]
+                    d10 += T[i_acc + 10 * KB + c]
+                    d11 += T[i_acc + 11 * KB + c]
+                    d12 += T[i_acc + 12 * KB + c]
+                T[i_out + c] = T[i_w0 + c] + a * dp0
+                T[i_out + KB + c] = T[i_w0 + KB + c] + a * dp1
+                T[i_out + 2 * KB + c] = T[i_w0 + 2 * KB + c] + a * dp2
+                T[i_out + 3 * KB + c] = T[i_w0 + 3 * KB + c] + a * d3
+                T[i_out + 4 * KB + c] = T[i_w0 + 4 * KB + c] + a * d4
+                T[i_out + 5 * KB + c] = T[i_w0 + 5 * KB + c] + a * d5
+                T[i_out + 6 * KB + c] = T[i_w0 + 6 * KB + c] + a * d6
+                T[i_out + 10 * KB + c] = T[i_w0 + 10 * KB + c] + a * d10
+                T[i_out + 11 * KB + c] = T[i_w0 + 11 * KB + c] + a * d11
+                T[i_out + 12 * KB + c] = T[i_w0 + 12 * KB + c] + a * d12
+        if lane_len >= 0:
+            # the length column also carries f / len (all rows, dn rows included)
+            base = 4 * KBLOCK * blk_len + lane_len
+            for r in range(N_STATE):
+                e = dy[r] * inv_len
+                i = base + r * KB
+                if 7 <= r <= 9:
+                    if kind == 0:
+                        T[o_acc + i] = e
+                        T[o_out + i] = T[o_w0 + i] + a * e
+                    elif kind == 1:
+                        T[o_acc + i] += 2.0 * e
+                        T[o_out + i] = T[o_w0 + i] + a * e
+                    else:
+                        T[o_w0 + i] += a * (T[o_acc + i] + e)
+                else:
+                    if kind == 0:
+                        T[o_acc + i] += e
+                    elif kind == 1:
+                        T[o_acc + i] += 2.0 * e
+                    T[o_out + i] += a * e
+
+    return kstage
+
+
+_kstage0 = _make_kstage(0, KSW, KST)  # W -> Wt
+_kstage1 = _make_kstage(1, KST, KSU)  # Wt -> Wu
+_kstage1b = _make_kstage(1, KSU, KST)  # Wu -> Wt
+_kstage2 = _make_kstage(2, KST, KSW)  # Wt -> W
+
+
+@njit(**_JIT)
+def _kh_layout(ci, ce):
+    """(blocks, lane and block of the length column or -1, 0) of _transition_kh."""
+    LCOL = 9
+    nb = (ce - ci + KB - 1) // KB
+    if ci <= LCOL < ce:
+        return nb, (LCOL - ci) % KB, (LCOL - ci) // KB
+    return nb, -1, 0
+
+
+@njit(**_JIT)
+def _kh_init(y0, ci, ce, nb, T):
+    """The initial tangents (identity) of the columns ci <= j < ce in T (_transition_kh)."""
+    for b in range(nb):
+        o = 4 * KBLOCK * b
+        for i in range(KBLOCK):
+            T[o + i] = 0.0
+    qw, qx, qy, qz = y0[3], y0[4], y0[5], y0[6]
+    for j in range(ci, ce):
+        o = 4 * KBLOCK * ((j - ci) // KB) + (j - ci) % KB  # lane of slot W
+        if j < 3:
+            # d q = q (x) [0, e_j / 2]
+            if j == 0:
+                d3, d4, d5, d6 = -0.5 * qx, 0.5 * qw, 0.5 * qz, -0.5 * qy
+            elif j == 1:
+                d3, d4, d5, d6 = -0.5 * qy, -0.5 * qz, 0.5 * qw, 0.5 * qx
+            else:
+                d3, d4, d5, d6 = -0.5 * qz, 0.5 * qy, -0.5 * qx, 0.5 * qw
+            T[o + 3 * KB] = d3
+            T[o + 4 * KB] = d4
+            T[o + 5 * KB] = d5
+            T[o + 6 * KB] = d6
+        elif j < 9:
+            T[o + (4 + j) * KB] = 1.0
+    # the stages write every lane of rows 0-6 and 10-12 of Wt, Wu and Acc before reading
+    # them; the dn rows 7-9 are constant (read from Wt, Wu) except in the length lane
+    for b in range(nb):
+        o = 4 * KBLOCK * b
+        for i in range(7 * KB, 10 * KB):
+            T[o + KST * KBLOCK + i] = T[o + i]
+            T[o + KSU * KBLOCK + i] = T[o + i]
+
+
+@njit(**_JIT)
+def _kh_extract(y, T, ci, ce, Phi):
+    """Phi (12 x 13) from the end state y and the tangents in T (_transition_kh)."""
+    inv = 1.0 / (y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6])
+    cw = y[3] * inv
+    cx = -y[4] * inv
+    cy = -y[5] * inv
+    cz = -y[6] * inv
+    for r in range(N_XI):
+        for c in range(13):
+            Phi[r, c] = 0.0
+    for a in range(3):
+        Phi[a, a] = 1.0
+    for j in range(ci, ce):
+        col = 3 + j if j < 9 else 12
+        o = 4 * KBLOCK * ((j - ci) // KB) + (j - ci) % KB
+        for a in range(3):
+            Phi[a, col] = T[o + a * KB]
+            Phi[6 + a, col] = T[o + (7 + a) * KB]
+            Phi[9 + a, col] = T[o + (10 + a) * KB]
+        # 2 vec(conj(q) (x) dq) / |q|^2
+        dw, dx, dyy, dz = T[o + 3 * KB], T[o + 4 * KB], T[o + 5 * KB], T[o + 6 * KB]
+        Phi[3, col] = 2.0 * (cw * dx + cx * dw + cy * dz - cz * dyy)
+        Phi[4, col] = 2.0 * (cw * dyy - cx * dz + cy * dw + cz * dx)
+        Phi[5, col] = 2.0 * (cw * dz + cx * dyy - cy * dx + cz * dw)
+
+
+@njit(**_JIT)
+def _transition_kh(y0, length, nsteps, prm, y_end, Phi, ci, ce, T, vec):
+    """_transition_ws of a Kirchhoff rod (prm[9] <= 0.5) for the integrated columns
+    ci <= j < ce (see there) with the vectorised stages _kstage*: column j is lane
+    (j - ci) % KB of block (j - ci) // KB; T (KWORK) the work buffer."""
+    y = vec[0]
+    k = vec[1]
+    acc = vec[2]
+    yt = vec[3]
+    h = length / nsteps
+    inv_len = 1.0 / length
+    nb, lane_len, blk_len = _kh_layout(ci, ce)
+    for r in range(N_STATE):
+        y[r] = y0[r]
+    _kh_init(y0, ci, ce, nb, T)
+    k0, k1, k2 = prm[0], prm[1], prm[2]
+    f0, f1, f2 = prm[6], prm[7], prm[8]
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    for _ in range(nsteps):
+        _kstage0(y, T, nb, k0, k1, k2, f0, f1, f2, lane_len, blk_len, inv_len, k, h2)
+        for r in range(N_STATE):
+            acc[r] = k[r]
+            yt[r] = y[r] + h2 * k[r]
+        _kstage1(yt, T, nb, k0, k1, k2, f0, f1, f2, lane_len, blk_len, inv_len, k, h2)
+        for r in range(N_STATE):
+            acc[r] += 2.0 * k[r]
+            yt[r] = y[r] + h2 * k[r]
+        _kstage1b(yt, T, nb, k0, k1, k2, f0, f1, f2, lane_len, blk_len, inv_len, k, h)
+        for r in range(N_STATE):
+            acc[r] += 2.0 * k[r]
+            yt[r] = y[r] + h * k[r]
+        _kstage2(yt, T, nb, k0, k1, k2, f0, f1, f2, lane_len, blk_len, inv_len, k, h6)
+        for r in range(N_STATE):
+            y[r] += h6 * (acc[r] + k[r])
+    for r in range(N_STATE):
+        y_end[r] = y[r]
+    _kh_extract(y, T, ci, ce, Phi)
+
+
 @njit(**_JIT)
 def _f(w, x, yq, z, n0, n1, n2, m0, m1, m2, prm):
     """Right-hand side of the rod ODE on scalars (p does not enter): returns
@@ -467,7 +735,8 @@ def _transition(y0, length, nsteps, prm, y_end, Phi, c0, c1):
     """_transition_ws with its own work buffers (see there)."""
     work = np.empty((3, N_STATE, 10))
     vec = np.empty((4, N_STATE))
-    _transition_ws(y0, length, nsteps, prm, y_end, Phi, c0, c1, True, work, vec)
+    _transition_ws(y0, length, nsteps, prm, y_end, Phi, c0, c1, True, work, vec,
+                   np.empty(KWORK))
 
 
 @njit(**_JIT)
@@ -478,7 +747,8 @@ def _closed_length_column(prm):
 
 
 @njit(**_JIT)
-def _transition_ws(y0, length, nsteps, prm, y_end, Phi, c0, c1, closed_len, work, vec):
+def _transition_ws(y0, length, nsteps, prm, y_end, Phi, c0, c1, closed_len, work, vec,
+                   kwork=None):
     """integrate_with_transition for the tangent columns c0 <= j < c1 only, with the work
     buffers ``work`` (3, 13, 10) and ``vec`` (4, 13) (no allocation).
 
@@ -517,6 +787,16 @@ def _transition_ws(y0, length, nsteps, prm, y_end, Phi, c0, c1, closed_len, work
     ci = 3 if rigid else c0  # first integrated column
     cl = c1 == NC and closed_len and _closed_length_column(prm)
     ce = LCOL if cl else c1  # integrated columns: ci <= j < ce
+    if prm[9] <= 0.5:
+        if kwork is None:
+            _transition_kh(y0, length, nsteps, prm, y_end, Phi, ci, ce, np.empty(KWORK), vec)
+        else:
+            _transition_kh(y0, length, nsteps, prm, y_end, Phi, ci, ce, kwork, vec)
+        if cl:
+            _scaling_length_column(y0, y_end, inv_len, Phi)
+        if rigid:
+            _rigid_rotation_columns(y0, y_end, Phi)
+        return
     for r in range(N_STATE):
         y[r] = y0[r]
     for j in range(ci, ce):
@@ -984,6 +1264,7 @@ def robot_linearize(
     Qc = np.empty(6)
     Q = np.zeros((6, 12))
     work = np.empty((3, N_STATE, 10))  # _transition_ws buffers, reused by every segment
+    kwork = np.empty(KWORK)
     vec = np.empty((4, N_STATE))
     # the states of all segments, integrated together (_integrate_batch) unless MODE_FRESH
     # integrates them with the variational equations (jac_steps == nsteps)
@@ -1019,7 +1300,7 @@ def robot_linearize(
             P = Phi_store[i, k] if mode != MODE_RESIDUAL else Phi
             if mode == MODE_FRESH:
                 _transition_ws(nodes[i, k], seg_len[i], jac_steps, prm[i], yend, P,
-                               3 if k == 0 else 0, lc_end - 3, True, work, vec)
+                               3 if k == 0 else 0, lc_end - 3, True, work, vec, kwork)
             if batch:
                 for e in range(N_STATE):
                     yend[e] = Yb[e, i * S + k]
