@@ -120,8 +120,8 @@ def main() -> None:
                         help="comma list, 'all' or 'none' (default actuator_range, as the paper)")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (all cores)")
     parser.add_argument("--max-iterations", type=int, default=12)
-    parser.add_argument("--max-jacobians", type=int, default=4,
-                        help="fresh Jacobians per warm-started point (4, the default of the API)")
+    parser.add_argument("--max-jacobians", type=int, default=8,
+                        help="fresh Jacobians per warm-started point (8, the default of the API)")
     parser.add_argument("--quick", action="store_true",
                         help="only the same-run comparison on 3 planes about the home height")
     parser.add_argument("--no-compare", action="store_true", help="skip the comparison")

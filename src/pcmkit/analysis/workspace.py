@@ -196,10 +196,13 @@ class WavefrontOptions:
     max_iterations : int
         Newton iterations per warm-started point (the centre's cold solve has 50).
     max_jacobians : int
-        Fresh Jacobian evaluations per warm-started point. A point reached from a neighbour
-        needs at most one in almost all cases (keops-delta, 10 mm grid, no load: 12 638 of
-        12 813 reachable points 0 or 1, 6 more than 3); points beyond the reachable edge
-        otherwise spend 7-12 of them (with line searches) before they fail.
+        Fresh Jacobian evaluations per warm-started point (default 8). Unloaded a point
+        reached from a neighbour needs at most one in almost all cases, under load 2-4
+        (keops-delta, 10 mm grid, whole height, Fz = 50 N: 1 327 of 1 372 reachable points
+        at most 4, 24 five, 21 six to nine), while the points beyond the reachable edge
+        otherwise spend up to 11 of them, with line searches, before they fail. 8 keeps every
+        reachable point unloaded and at Fx = 10 N + Fz = 50 N and 1 370 of 1 372 at
+        Fz = 50 N; 4 would lose 52 and 137 of them under those loads.
     max_radius : float or None
         Points farther than this from the axis are not solved (``grid_limit``); None: the
         longest rod plus the farthest rod base from the axis at home.
@@ -220,7 +223,7 @@ class WavefrontOptions:
     max_condition: float = 1e12
     jt_drop_ratio: float = 0.5
     max_iterations: int = 12
-    max_jacobians: int = 4
+    max_jacobians: int = 8
     max_radius: float | None = None
     orientation: tuple[float, float, float, float] | None = None
     seed_search: float = 0.0
@@ -716,7 +719,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
               moment: ArrayLike | None = None, *, load_cases: Sequence[LoadCase] | None = None,
               max_parasitic: float = math.radians(10.0), limits: Sequence[str] = LIMITS,
               max_condition: float = 1e12, jt_drop_ratio: float = 0.5,
-              max_iterations: int = 12, max_jacobians: int = 4,
+              max_iterations: int = 12, max_jacobians: int = 8,
               max_radius: float | None = None,
               orientation: ArrayLike | None = None, seed_search: float = 0.0,
               jobs: int | None = 1,

@@ -142,8 +142,8 @@ def add_parsers(subparsers: Any) -> None:
                    help="stop where the IK Jacobian's condition number exceeds this (1e12)")
     p.add_argument("--max-iterations", type=_count("--max-iterations"), default=12,
                    help="Newton iterations per warm-started point (12)")
-    p.add_argument("--max-jacobians", type=_count("--max-jacobians"), default=4,
-                   help="fresh Jacobian evaluations per warm-started point (4): points beyond "
+    p.add_argument("--max-jacobians", type=_count("--max-jacobians"), default=8,
+                   help="fresh Jacobian evaluations per warm-started point (8): points beyond "
                         "the reachable edge fail after these instead of 12 iterations")
     p.add_argument("--max-radius", type=_positive("--max-radius"), metavar="R",
                    help="do not solve farther than R m from the axis (default: from the design)")
