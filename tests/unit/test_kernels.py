@@ -359,3 +359,35 @@ def test_kirchhoff_transition_lanes_are_independent(load):
                          np.empty((4, 13)), np.full(K.KWORK, np.nan))
         np.testing.assert_array_equal(Pk, P_all)
         np.testing.assert_array_equal(yk, y_all)
+
+
+@pytest.mark.parametrize("general", [False, True])
+def test_integrate_batch_lanes_are_independent(general):
+    """_integrate_batch integrates the columns in vector lanes of fixed blocks (_batch_run):
+    a column's result does not depend on its lane or block, on the number of columns (the
+    padding lanes) or on the others, bitwise, also with Cosserat and loaded columns (the
+    general path) among them; integrate is the same map, with or without a trajectory."""
+    load = (0.0, 0.0, 0.0)
+    kh = rod_parameters(EI, GJ, EA, 0.38 * EA, load, "kirchhoff")
+    others = [kh, PARAMS["kirchhoff"], PARAMS["cosserat"]] if general else [kh]
+    M = 19
+    Y0 = np.stack([_random_state() for _ in range(M)], axis=1)
+    P = np.stack([others[j % len(others)] for j in range(M)], axis=1)
+    lengths = 0.2 + 0.1 * RNG.random(M)
+    hs = lengths / 10
+    Y = Y0.copy()
+    with np.errstate(all="raise"):
+        K._integrate_batch(Y, hs, 10, P)
+    assert np.isfinite(Y).all()
+    for j in [0, 7, 8, 18]:
+        for sub in [[j], list(range(j, M)), [j, *range(j)]]:
+            Ys = Y0[:, sub].copy()
+            K._integrate_batch(Ys, hs[sub], 10, P[:, sub])
+            np.testing.assert_array_equal(Ys[:, 0], Y[:, j])
+    empty = np.empty((0, 13))
+    for j in range(M):
+        traj = np.empty((11, 13))
+        y = K.integrate(Y0[:, j], lengths[j], 10, P[:, j], empty)
+        np.testing.assert_array_equal(y, Y[:, j])
+        np.testing.assert_array_equal(K.integrate(Y0[:, j], lengths[j], 10, P[:, j], traj), y)
+        np.testing.assert_array_equal(traj[-1], y)
