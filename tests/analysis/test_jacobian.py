@@ -261,7 +261,7 @@ def test_ik_sign_relation_follows_a_flipped_determinant():
     A = J[:, :c.nr] * c.u_fk
     s_fk = int(np.linalg.slogdet(A)[0])
     for M in (J, J2):
-        T = -np.linalg.solve(A, M[:, c.nr:])[c.Nz:c.Nz + 3] * c.u_pose[:3]
+        T = -np.linalg.solve(A, M[:, c.nr:])[c.Nz:c.Nz + 3] * c.u_pose[:3, None]
         s_ik = int(np.linalg.slogdet(M[:, c.icol] * c.u_ik)[0])
         assert s_ik == s_fk * c.ik_fk_sign * int(np.linalg.slogdet(T)[0])
     assert Jm._permutation_sign(np.array([1, 0, 2])) == -1
@@ -356,7 +356,7 @@ def test_sensitivity_solve_kernel_equals_its_numpy_twin(solutions):
             out = (np.empty((c.nr, c.nr)), np.zeros(c.nr, dtype=np.int64),
                    np.empty((6, c.n + 6)), np.empty((c.n, c.n_principal)), np.empty((6, 6)),
                    np.empty((4, c.n)), np.zeros((3, 3)))
-            status = f(J, c.u_fk, c.u_pose_flat, robot._layout.Ls, c.n_principal,
+            status = f(J, c.u_fk, c.u_pose, robot._layout.Ls, c.n_principal,
                        sol.quaternion, *out)
             outs.append((status, out))
         (s1, o1), (s2, o2) = outs

@@ -155,6 +155,8 @@ def test_parasitic_flag_does_not_stop_the_front(keops):
     ({"step": 0.01, "jt_drop_ratio": 1.5}, "jt_drop_ratio"),
     ({"step": 0.01, "max_iterations": 0}, "max_iterations"),
     ({"step": 0.01, "max_jacobians": 0}, "max_jacobians"),
+    ({"step": 0.01, "max_jacobians": "a"}, "max_jacobians"),
+    ({"step": 0.01, "max_iterations": float("nan")}, "max_iterations"),
     ({"step": 0.01, "seed_search": -1.0}, "seed_search"),
 ])
 def test_options_are_checked(kwargs, name):

@@ -157,15 +157,12 @@ def _linearize(robot, sol: Solution, w: _Scratch | None = None) -> tuple[NDArray
     c = _constants(robot)
     st = sol.state
     N, S, nr = lay.n_rods, lay.n_segments, c.nr
+    pos, dpos, length, dlength = robot.base_frames(st.inputs)
     if w is None:
-        pos, dpos, length, dlength = robot.base_frames(st.inputs)
         nodes = st.nodes.copy()
         J = np.empty((nr, nr + c.n))  # zeroed by the kernel in MODE_FRESH
         res, defects, tips = np.empty(nr), np.empty((N, max(S - 1, 0), 12)), np.empty((N, 13))
     else:
-        pos, dpos, length, dlength = w.pos, w.dpos, w.length, w.dlength
-        _K.base_frames(st.inputs, lay.kind, lay.rod_input, lay.origin, lay.direction,
-                       lay.normal, lay.arm, lay.rod_length, pos, dpos, length, dlength)
         nodes, J = w.nodes, w.J
         np.copyto(nodes, st.nodes)
         res, defects, tips = w.res, w.defects, w.tips
@@ -191,9 +188,7 @@ class _Constants:
     Nz: int
     n: int
     u_fk: NDArray           # (nr,) units of the FK columns
-    u_pose: NDArray         # (6, 1) units of the pose rows of the FK unknowns
-    u_pose_flat: NDArray    # (6,) the same
-    B_w: NDArray            # (nr, 6) d(residual)/d(wrench)
+    u_pose: NDArray         # (6,) units of the pose unknowns among the FK columns
     icol: NDArray           # IK columns
     u_ik: NDArray           # (len(icol),) their units
     n_principal: int        # 3 (position-principal) or 6 (pose-principal)
@@ -240,15 +235,11 @@ def _constants(robot) -> _Constants:
         units = _column_units(robot)
         fk = _columns(robot, "forward")
         assert np.array_equal(fk, np.arange(nr))  # FK unknowns: the first nr columns
-        B_w = np.zeros((nr, 6))
-        B_w[Nz:Nz + 3, 0:3] = -np.eye(3)            # force balance: sum n - F
-        B_w[Nz + 3:Nz + 6, 3:6] = -np.eye(3) / lay.Ls  # moment balance: (... - M) / Ls
         icol = _columns(robot, "inverse")
         k = 3 if robot.design.principal == "position" else 6
         c = robot.__dict__["_sensitivity_constants"] = _Constants(
-            nr=nr, Nz=Nz, n=n, u_fk=units[:nr].copy(), u_pose=units[Nz:nr, None].copy(),
-            u_pose_flat=units[Nz:nr].copy(),
-            B_w=B_w, icol=icol, u_ik=units[icol],
+            nr=nr, Nz=Nz, n=n, u_fk=units[:nr].copy(), u_pose=units[Nz:nr].copy(),
+            icol=icol, u_ik=units[icol],
             n_principal=k, ik_fk_sign=_ik_fk_sign(icol, nr, k))
     return c
 
@@ -322,7 +313,7 @@ def _pose_sensitivities(robot, sol: Solution, J: NDArray, c: _Constants,
     else:
         LU, piv, P, din_dpose, stiffness, dq, dpar = (w.LU, w.piv, w.P, w.Tinv, w.Kst, w.dq,
                                                        w.dpar)
-    status = robot._kern.sensitivity_solve(J, c.u_fk, c.u_pose_flat, robot._layout.Ls, k,
+    status = robot._kern.sensitivity_solve(J, c.u_fk, c.u_pose, robot._layout.Ls, k,
                                            sol.quaternion, LU, piv, P, din_dpose, stiffness,
                                            dq, dpar)
     if status == 1:
@@ -445,8 +436,6 @@ class _Scratch:
         lay = robot._layout
         N, S, nr, n, k = lay.n_rods, lay.n_segments, c.nr, c.n, c.n_principal
         self.nodes = np.empty((N, S, 13))
-        self.pos, self.dpos = np.empty((N, 3)), np.empty((N, 3))
-        self.length, self.dlength = np.empty(N), np.empty(N)
         self.J = np.empty((nr, nr + n))
         self.Js = np.empty((nr, nr + n))
         self.units = _column_units(robot)

@@ -54,13 +54,11 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
-from threading import get_ident
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..rod import _kernels as K
 from ..solution import Solution, SolverState
 from ..solve import NO_HISTORY
 from .jacobian import sensitivities, singularity_and_linearization
@@ -242,12 +240,11 @@ class WavefrontOptions:
             raise ValueError(f"max_condition must be > 1, got {self.max_condition!r}")
         if not 0.0 <= self.jt_drop_ratio < 1.0:
             raise ValueError(f"jt_drop_ratio must be in [0, 1), got {self.jt_drop_ratio!r}")
-        if int(self.max_iterations) != self.max_iterations or self.max_iterations < 1:
-            raise ValueError(f"max_iterations must be a positive integer, got "
-                             f"{self.max_iterations!r}")
-        if int(self.max_jacobians) != self.max_jacobians or self.max_jacobians < 1:
-            raise ValueError(f"max_jacobians must be a positive integer, got "
-                             f"{self.max_jacobians!r}")
+        for name in ("max_iterations", "max_jacobians"):
+            v = getattr(self, name)
+            if (isinstance(v, bool) or not isinstance(v, int | float | np.integer)
+                    or not math.isfinite(v) or int(v) != v or v < 1):
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
         if self.max_radius is not None and not (math.isfinite(self.max_radius)
                                                 and self.max_radius > 0):
             raise ValueError(f"max_radius must be positive, got {self.max_radius!r}")
@@ -383,19 +380,12 @@ def _max_strain(robot, sol, limits: tuple[str, ...]) -> NDArray[np.float64]:
         return np.array(sol.max_strain, dtype=float)
     lay = robot._layout
     st = sol.state
-    per_thread = robot.__dict__.setdefault("_workspace_strain_scratch", {})
-    w = per_thread.get(get_ident())  # one set per thread: the kernels release the GIL
-    if w is None:  # buffers the kernels write in full; only the strains' maxima are kept
-        N, kp = lay.n_rods, lay.n_segments * lay.n_steps + 1
-        w = per_thread[get_ident()] = (
-            np.empty((N, 3)), np.empty((N, 3)), np.empty(N), np.empty(N),
-            np.empty((N, kp, 13)), np.empty((N, kp)), np.empty((N, kp, 3)))
-    pos, dpos, length, dlength, Y, strain, curv = w
-    K.base_frames(st.inputs, lay.kind, lay.rod_input, lay.origin, lay.direction, lay.normal,
-                  lay.arm, lay.rod_length, pos, dpos, length, dlength)  # robot.base_frames
-    robot._kern.rod_shapes(st.nodes, np.divide(length, lay.n_segments, out=length),
-                           lay.n_steps, lay.prm, lay.outer_radius, Y, strain, curv)
-    return np.maximum.reduce(strain, axis=1)  # strain.max(axis=1)
+    _, _, length, _ = robot.base_frames(st.inputs)
+    N, kp = lay.n_rods, lay.n_segments * lay.n_steps + 1
+    strain = np.empty((N, kp))  # (the shapes and curvatures are not kept)
+    robot._kern.rod_shapes(st.nodes, length / lay.n_segments, lay.n_steps, lay.prm,
+                           lay.outer_radius, np.empty((N, kp, 13)), strain, np.empty((N, kp, 3)))
+    return strain.max(axis=1)
 
 
 def _with_linearization(sol, lin):
@@ -742,7 +732,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         ``load_case`` dimension.
     max_parasitic : float
         Parasitic-angle limit, rad (flag only).
-    limits, max_condition, jt_drop_ratio, max_iterations, max_jacobians, max_radius
+    limits, max_condition, jt_drop_ratio, max_iterations, max_jacobians, max_radius, \
     orientation, seed_search
         See :class:`WavefrontOptions`.
     jobs : int or None

@@ -497,18 +497,31 @@ def _kh_init(y0, ci, ce, nb, T):
 
 
 @njit(**_JIT)
-def _kh_extract(y, T, ci, ce, Phi):
-    """Phi (12 x 13) from the end state y and the tangents in T (_transition_kh)."""
+def _phi_reset(y, Phi):
+    """Zero Phi (12 x 13) but for its position columns [I; 0]; returns conj(q) / |q|^2 of
+    the end state y (the factor of the rotation rows, see _phi_rotation_rows)."""
     inv = 1.0 / (y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6])
-    cw = y[3] * inv
-    cx = -y[4] * inv
-    cy = -y[5] * inv
-    cz = -y[6] * inv
     for r in range(N_XI):
         for c in range(13):
             Phi[r, c] = 0.0
     for a in range(3):
         Phi[a, a] = 1.0
+    return y[3] * inv, -y[4] * inv, -y[5] * inv, -y[6] * inv
+
+
+@njit(**_JIT)
+def _phi_rotation_rows(Phi, col, cw, cx, cy, cz, dw, dx, dyy, dz):
+    """Phi[3:6, col] = 2 vec(conj(q) (x) dq) / |q|^2 (the body rotation of a tangent dq),
+    with (cw, cx, cy, cz) = conj(q) / |q|^2 from _phi_reset."""
+    Phi[3, col] = 2.0 * (cw * dx + cx * dw + cy * dz - cz * dyy)
+    Phi[4, col] = 2.0 * (cw * dyy - cx * dz + cy * dw + cz * dx)
+    Phi[5, col] = 2.0 * (cw * dz + cx * dyy - cy * dx + cz * dw)
+
+
+@njit(**_JIT)
+def _kh_extract(y, T, ci, ce, Phi):
+    """Phi (12 x 13) from the end state y and the tangents in T (_transition_kh)."""
+    cw, cx, cy, cz = _phi_reset(y, Phi)
     for j in range(ci, ce):
         col = 3 + j if j < 9 else 12
         o = 4 * KBLOCK * ((j - ci) // KB) + (j - ci) % KB
@@ -516,11 +529,8 @@ def _kh_extract(y, T, ci, ce, Phi):
             Phi[a, col] = T[o + a * KB]
             Phi[6 + a, col] = T[o + (7 + a) * KB]
             Phi[9 + a, col] = T[o + (10 + a) * KB]
-        # 2 vec(conj(q) (x) dq) / |q|^2
-        dw, dx, dyy, dz = T[o + 3 * KB], T[o + 4 * KB], T[o + 5 * KB], T[o + 6 * KB]
-        Phi[3, col] = 2.0 * (cw * dx + cx * dw + cy * dz - cz * dyy)
-        Phi[4, col] = 2.0 * (cw * dyy - cx * dz + cy * dw + cz * dx)
-        Phi[5, col] = 2.0 * (cw * dz + cx * dyy - cy * dx + cz * dw)
+        _phi_rotation_rows(Phi, col, cw, cx, cy, cz, T[o + 3 * KB], T[o + 4 * KB],
+                           T[o + 5 * KB], T[o + 6 * KB])
 
 
 @njit(**_JIT)
@@ -824,23 +834,6 @@ def _step_size(length, nsteps):
     return length / nsteps
 
 
-@njit(**_JIT)
-def _integrate_end(y0, length, nsteps, prm, y_end):
-    """RK4 like integrate, end state only, into y_end (_integrate_batch of one column)."""
-    m = 1
-    Y = np.empty((N_STATE, m))
-    P = np.empty((N_PRM, m))
-    hs = np.empty(m)
-    for r in range(N_STATE):
-        Y[r, 0] = y0[r]
-    for r in range(N_PRM):
-        P[r, 0] = prm[r]
-    hs[0] = _step_size(length, nsteps)
-    _integrate_batch(Y, hs, nsteps, P)
-    for r in range(N_STATE):
-        y_end[r] = Y[r, 0]
-
-
 # ----------------------------------------------------------------------------- integrators
 @njit(**_JIT)
 def integrate(y0, length, nsteps, prm, traj):
@@ -995,27 +988,14 @@ def _transition_ws(y0, length, nsteps, prm, y_end, Phi, c0, c1, closed_len, work
             y[r] += h6 * (acc[r] + k[r])
     for r in range(N_STATE):
         y_end[r] = y[r]
-    inv = 1.0 / (y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6])
-    cw = y[3] * inv
-    cx = -y[4] * inv
-    cy = -y[5] * inv
-    cz = -y[6] * inv
-    for r in range(N_XI):
-        for c in range(13):
-            Phi[r, c] = 0.0
-    for a in range(3):
-        Phi[a, a] = 1.0
+    cw, cx, cy, cz = _phi_reset(y, Phi)
     for j in range(ci, ce):
         col = 3 + j if j < 9 else 12
         for a in range(3):
             Phi[a, col] = W[a, j]
             Phi[6 + a, col] = W[7 + a, j]
             Phi[9 + a, col] = W[10 + a, j]
-        # 2 vec(conj(q) (x) dq) / |q|^2
-        dw, dx, dyy, dz = W[3, j], W[4, j], W[5, j], W[6, j]
-        Phi[3, col] = 2.0 * (cw * dx + cx * dw + cy * dz - cz * dyy)
-        Phi[4, col] = 2.0 * (cw * dyy - cx * dz + cy * dw + cz * dx)
-        Phi[5, col] = 2.0 * (cw * dz + cx * dyy - cy * dx + cz * dw)
+        _phi_rotation_rows(Phi, col, cw, cx, cy, cz, W[3, j], W[4, j], W[5, j], W[6, j])
     if cl:
         _scaling_length_column(y0, y, inv_len, Phi)
     if rigid:
