@@ -122,6 +122,9 @@ def main() -> None:
     parser.add_argument("--max-iterations", type=int, default=12)
     parser.add_argument("--max-jacobians", type=int, default=8,
                         help="fresh Jacobians per warm-started point (8, the default of the API)")
+    parser.add_argument("--stall-limit", type=int, default=2,
+                        help="fresh Jacobians in a row without progress before a point gives "
+                             "up (2, the default of the API; 0: never)")
     parser.add_argument("--quick", action="store_true",
                         help="only the same-run comparison on 3 planes about the home height")
     parser.add_argument("--no-compare", action="store_true", help="skip the comparison")
@@ -131,8 +134,9 @@ def main() -> None:
               else tuple(args.limits.split(",")))
     robot = pcmkit.load_design(args.design)
     robot.forward(robot.home_inputs)  # load the compiled kernels before timing
+    import xarray  # noqa: F401  # imported once per process (~0.3 s), as the kernels load
     opts = WavefrontOptions(args.step, limits=limits, max_iterations=args.max_iterations,
-                            max_jacobians=args.max_jacobians)
+                            max_jacobians=args.max_jacobians, stall_limit=args.stall_limit)
     z0 = float(robot.home_solution().position[2])
     if not args.no_compare:
         zs = z0 + np.array([-1, 0, 1]) * args.step
@@ -148,7 +152,8 @@ def main() -> None:
     stats: dict = {}
     t1 = time.perf_counter()
     ds = workspace(robot, z, args.step, limits=limits, max_iterations=args.max_iterations,
-                   max_jacobians=args.max_jacobians, jobs=args.jobs, stats=stats)
+                   max_jacobians=args.max_jacobians, stall_limit=args.stall_limit,
+                   jobs=args.jobs, stats=stats)
     wall = time.perf_counter() - t1
     jobs = args.jobs or os.cpu_count()
     reach = int(ds["reachable"].sum())

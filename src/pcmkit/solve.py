@@ -57,6 +57,7 @@ DEFAULT_TOL = 1e-9
 DEFAULT_STEP_TOL = 1e-6
 QUATERNION_NORM_TOL = 1e-4  # accepted |norm - 1| of a given orientation (then normalised)
 MAX_ROTATION_STEP = 0.2  # rad of platform rotation per Newton iteration
+STALL_RATIO = 0.7  # a fresh Jacobian "stalls" if its residual is above this times the last's
 CHORD_CONTRACTION = 0.7  # chord steps contracting slower than this: refresh J (also when
                          # more than _kernels.CHORD_MAX_STEPS further chord steps would be needed)
 # Polynomial predictor (see _prepare): a warm solve that continues a chain of solves along a
@@ -199,11 +200,13 @@ class _Workspace:
     """Preallocated arrays of one robot's kernels, allocated on first use (the compiled
     Newton loop allocates its own, so a warm solve that needs no continuation never pays)."""
 
-    def __init__(self, robot, max_jacobians: int = 1 << 30) -> None:
+    def __init__(self, robot, max_jacobians: int = 1 << 30, stall_limit: int = 0) -> None:
         self._robot = robot
-        # an option of the solve, read by both Newton backends: at most this many fresh
-        # Jacobians per Newton solve (solve()'s max_jacobians)
+        # options of the solve, read by both Newton backends: at most this many fresh
+        # Jacobians per Newton solve (solve()'s max_jacobians), and give up after this many
+        # fresh Jacobians in a row that did not reduce the residual (0: never)
         self.max_jacobians = max_jacobians
+        self.stall_limit = stall_limit
 
     def __getattr__(self, name: str):
         if name.startswith("__") or "_robot" not in self.__dict__ or "res" in self.__dict__:
@@ -534,6 +537,9 @@ _STATUS = {
     K.ST_BAD_LENGTH: ("not_finite", "a rod length became non-positive"),
     K.ST_MAX_JAC: ("max_iterations",
                    "no convergence within {max_jac} fresh Jacobians (residual {r:.3g})"),
+    K.ST_STALLED: ("stalled", "no progress: {stall} fresh Jacobians in a row reduced the "
+                   "residual by less than " + f"{100 * (1 - STALL_RATIO):.0f} % (residual "
+                   "{r:.3g})"),
 }
 
 
@@ -604,8 +610,8 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
         lay.rod_length, lay.base_q, lay.n_steps, lay.jac_steps, lay.prm, lay.Bm, lay.nz,
         lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
         prob.force + lay.gravity_force, prob.moment,
-        lay.Ls, tol, step_tol, max_iterations, ws.max_jacobians, CHORD_CONTRACTION,
-        MAX_ROTATION_STEP, Phi, LU,
+        lay.Ls, tol, step_tol, max_iterations, ws.max_jacobians, ws.stall_limit, STALL_RATIO,
+        CHORD_CONTRACTION, MAX_ROTATION_STEP, Phi, LU,
         piv, valid, info, tips,
     )
     code, its, njev, norm = int(info[0]), int(info[1]), int(info[2]), float(info[3])
@@ -617,7 +623,8 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
         st.lin = lin
     status, msg = _STATUS[code]
     if code != K.ST_CONVERGED:
-        msg = msg.format(max_it=max_iterations, max_jac=ws.max_jacobians, r=norm)
+        msg = msg.format(max_it=max_iterations, max_jac=ws.max_jacobians, stall=ws.stall_limit,
+                         r=norm)
     return _NewtonResult(st, code == K.ST_CONVERGED, status, msg, its, norm, njev,
                          tips if code == K.ST_CONVERGED else None)
 
@@ -643,6 +650,8 @@ def _newton_py(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: floa
     njev = 0
     prev_step = np.inf
     norm = np.inf
+    fresh_norm = np.inf  # the residual at the last fresh Jacobian
+    stalls = 0
     ev = None  # an evaluation at st reusable as a chord evaluation
     while True:
         fresh = need_fresh
@@ -654,6 +663,11 @@ def _newton_py(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: floa
             ev = _evaluate(robot, st, prob, ws, jac=True, exact=False)
             if ev is not None:
                 njev += 1
+                stalls = stalls + 1 if ev[1] > STALL_RATIO * fresh_norm else 0
+                fresh_norm = ev[1]
+                if ws.stall_limit > 0 and stalls >= ws.stall_limit:
+                    msg = _STATUS[K.ST_STALLED][1].format(stall=ws.stall_limit, r=ev[1])
+                    return _NewtonResult(st, False, "stalled", msg, it, ev[1], njev)
                 lu = _factorise(ws.J[:, cols] * units)
                 if lu is None:
                     return _NewtonResult(st, False, "singular_jacobian",
@@ -787,13 +801,17 @@ def solve(robot, kind: str, inputs=None, position=None, orientation=None, force=
           moment=None, guess: Solution | None = None, tol: float = DEFAULT_TOL,
           step_tol: float = DEFAULT_STEP_TOL, max_iterations: int = 50,
           enforce_limits: bool = True, max_continuation_steps: int = 64,
-          max_jacobians: int | None = None) -> Solution:
+          max_jacobians: int | None = None, stall_limit: int | None = None) -> Solution:
     """Solve FK or IK; see :meth:`pcmkit.Robot.forward` and :meth:`pcmkit.Robot.inverse`.
 
     ``max_jacobians`` bounds the fresh Jacobian evaluations of each Newton solve (None: no
     bound); a solve that would need more ends with status ``max_iterations``. A warm start
     close to its target needs at most one or two; the workspace wavefront uses the bound so
-    that points beyond the reachable edge fail early.
+    that points beyond the reachable edge fail early. ``stall_limit``: a Newton solve gives
+    up (status ``stalled``) when this many fresh Jacobians in a row each find the residual
+    above STALL_RATIO (0.7) times the one at the fresh Jacobian before (None: never); where
+    no solution exists the residual stagnates like that, a solution that exists is reached
+    with the residual falling by 5-1000x per fresh Jacobian.
 
     Examples
     --------
@@ -838,6 +856,12 @@ def solve(robot, kind: str, inputs=None, position=None, orientation=None, force=
             raise ValueError(f"max_jacobians must be a positive integer or None, got "
                              f"{max_jacobians!r}")
         ws = _Workspace(robot, int(max_jacobians))
+    if stall_limit is not None:
+        if isinstance(stall_limit, bool) or not isinstance(stall_limit, int | np.integer) \
+                or stall_limit < 1:
+            raise ValueError(f"stall_limit must be a positive integer or None, got "
+                             f"{stall_limit!r}")
+        ws.stall_limit = int(stall_limit)
     total_it = 0
     total_jev = 0
     if guess is not None and guess.state is not None and guess.state.layout_key == lay.key:

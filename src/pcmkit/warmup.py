@@ -21,7 +21,7 @@ def warmup(verbose: bool = False) -> float:
     import numpy as np
 
     from . import builtin_designs, load_design, solve_rod
-    from .analysis.jacobian import sensitivities
+    from .analysis.jacobian import sensitivities, singularity_and_linearization
 
     t0 = time.perf_counter()
     for name in builtin_designs():
@@ -34,13 +34,21 @@ def warmup(verbose: bool = False) -> float:
             inputs[0] += 1e-4 * k
             sol = robot.forward(inputs, guess=sol)
         _ = home.max_strain  # rod shapes and stresses
-        _ = sensitivities(robot, home).singularity  # the sensitivity kernel
+        _ = sensitivities(robot, home).singularity  # the sensitivity and SVD kernels
         if robot.design.principal == "pose":
-            robot.inverse(home.position, orientation=home.quaternion, guess=home)
+            ik = robot.inverse(home.position, orientation=home.quaternion, guess=home)
         else:
-            robot.inverse(home.position, guess=home)
+            ik = robot.inverse(home.position, guess=home)
+        if ik.converged:  # the workspace's per-point path (strided SVD inputs)
+            singularity_and_linearization(robot, ik)
         if verbose:
             print(f"warmed {name}: home solve converged={home.converged}")
+    from .rod import _kernels as K
+
+    work = np.empty(K.sv_work_size(3, 3))
+    for M in (np.eye(3), np.eye(3, 4)[:, :3]):  # the SVD kernels on C-ordered, strided input
+        K.sv_extremes(M, work)
+        K.sv_all(M, work, np.empty(3))
     for model in ("kirchhoff", "cosserat"):
         solve_rod(0.5, radius=1e-3, youngs_modulus=58e9, tip_force=np.array([0.1, 0.0, 0.0]),
                   model=model, steps=10)

@@ -225,18 +225,26 @@ def test_sensitivities_equal_the_direct_solves_to_rounding(solutions):
 
 
 def test_singularity_measures_are_those_of_both_solver_jacobians(solutions):
-    """Signs from the LU of each matrix, singular values from their SVDs (the IK sign is
-    derived from the FK one, the workspace path's FK sign from the IK one)."""
+    """Signs from the LU of each matrix, singular values those of LAPACK's SVD to the
+    accuracy of a backward stable bidiagonalisation (the IK sign is derived from the FK one,
+    the workspace path's FK sign from the IK one)."""
     from pcmkit.analysis.jacobian import singularity_and_linearization
 
     robot, sols = solutions
     for sol in sols:
-        m, ref = sensitivities(robot, sol).singularity, _direct(robot, sol)
+        sens, ref = sensitivities(robot, sol), _direct(robot, sol)
+        m = sens.singularity
         assert m.fk_det_sign == ref["fk_det_sign"] and m.ik_det_sign == ref["ik_det_sign"]
+        svT = np.linalg.svd(sens.J_T, compute_uv=False)
+        np.testing.assert_allclose(m.JT_singular_values, svT, rtol=0,
+                                   atol=16 * np.finfo(float).eps * svT[0])
         for prefix, M in (("fk", ref["A"]), ("ik", ref["Ai"])):
             sv = np.linalg.svd(M, compute_uv=False)
-            assert getattr(m, f"{prefix}_min_singular_value") == sv[-1]
-            assert getattr(m, f"{prefix}_condition_number") == sv[0] / sv[-1]
+            # |error| <= ~n eps sigma_max for sigma_min (observed: < 0.1 eps sigma_max)
+            tol = 16 * np.finfo(float).eps * sv[0]
+            assert abs(getattr(m, f"{prefix}_min_singular_value") - sv[-1]) <= tol
+            np.testing.assert_allclose(getattr(m, f"{prefix}_condition_number"),
+                                       sv[0] / sv[-1], rtol=tol / sv[-1] + 1e-14)
         if sol.kind == "inverse":
             w, lin = singularity_and_linearization(robot, sol)
             assert lin is not None

@@ -391,3 +391,131 @@ def test_integrate_batch_lanes_are_independent(general):
         np.testing.assert_array_equal(y, Y[:, j])
         np.testing.assert_array_equal(K.integrate(Y0[:, j], lengths[j], 10, P[:, j], traj), y)
         np.testing.assert_array_equal(traj[-1], y)
+
+
+# ----------------------------------------------------------------------------- singular values
+EPS = np.finfo(float).eps
+
+
+def _sv_kernel(A):
+    work = np.empty(K.sv_work_size(*A.shape))
+    hi, lo = K.sv_extremes(A, work)
+    out = np.empty(min(A.shape))
+    K.sv_all(A, work, out)
+    return hi, lo, out
+
+
+def _assert_sv_close(A, sv=None, rtol_max=1e-14, abs_min=64.0):
+    """sv_extremes and sv_all against LAPACK: sigma_max to rtol_max, the others to
+    abs_min eps sigma_max (a backward stable bidiagonalisation)."""
+    sv = np.linalg.svd(A, compute_uv=False) if sv is None else sv
+    hi, lo, out = _sv_kernel(A)
+    assert abs(hi - sv[0]) <= rtol_max * sv[0], (hi, sv[0])
+    assert abs(lo - sv[-1]) <= abs_min * EPS * sv[0], (lo, sv[-1], sv[0])
+    np.testing.assert_allclose(out, sv, rtol=0, atol=abs_min * EPS * sv[0])
+    return hi, lo
+
+
+@pytest.mark.parametrize("shape", [(42, 42), (50, 42), (42, 50), (3, 3), (3, 6), (6, 3),
+                                   (2, 2), (1, 1), (1, 4), (4, 1), (8, 8)])
+def test_singular_values_match_lapack_on_random_matrices(shape):
+    for _ in range(10):
+        A = RNG.normal(size=shape) * 10.0 ** RNG.uniform(-3, 3)
+        hi, lo = _assert_sv_close(A)
+        sv = np.linalg.svd(A, compute_uv=False)
+        if sv[0] / sv[-1] < 1e3:  # well conditioned: sigma_min to relative rounding too
+            assert abs(lo - sv[-1]) <= 1e-12 * sv[-1]
+    # non-contiguous input (a column slice, as the workspace path passes it)
+    B = RNG.normal(size=(shape[0], shape[1] + 3))[:, :shape[1]]
+    _assert_sv_close(B)
+
+
+def _solver_jacobians(name, force):
+    from pcmkit.analysis import jacobian as JJ
+
+    robot = pcmkit.load_design(name)
+    sol = robot.forward(robot.home_inputs, force=force)
+    assert sol.converged
+    c = JJ._constants(robot)
+    J, _ = JJ._linearize(robot, sol)
+    Js = J * JJ._column_units(robot)
+    return Js[:, :c.nr], Js[:, c.icol]
+
+
+@pytest.mark.parametrize("name", ["keops-delta", "stewart-gough"])
+@pytest.mark.parametrize("force", [None, [0.0, 0.0, 50.0]])
+def test_singular_values_of_the_solver_jacobians(name, force):
+    """Clusters of nearly equal top singular values and degenerate pairs."""
+    for A in _solver_jacobians(name, force):
+        sv = np.linalg.svd(A, compute_uv=False)
+        _assert_sv_close(A, sv)
+        work = np.empty(REF.sv_work_size(*A.shape))
+        np.testing.assert_allclose(K.sv_extremes(A, work), REF.sv_extremes(A, work),
+                                   rtol=16 * EPS * sv[0] / sv[-1])
+
+
+def test_singular_values_of_clusters_and_graded_matrices():
+    n = 42
+    U, _ = np.linalg.qr(RNG.normal(size=(n, n)))
+    V, _ = np.linalg.qr(RNG.normal(size=(n, n)))
+    # 12 equal top values, degenerate pairs below
+    s = np.concatenate([np.ones(12), np.repeat(np.linspace(0.9, 0.1, 15), 2)])
+    _assert_sv_close((U * s) @ V.T, s, rtol_max=4e-15)
+    for cond in (1e8, 1e10, 1e12):
+        s = np.geomspace(1.0, 1.0 / cond, n)
+        hi, lo = _assert_sv_close((U * s) @ V.T, s)
+        assert abs(lo - s[-1]) <= 16 * EPS * cond * s[-1]
+        # graded rows: the same accuracy class
+        A = (U * s) @ V.T * np.geomspace(1.0, 1e-6, n)[:, None]
+        _assert_sv_close(A)
+
+
+def test_singular_values_scale_exactly_by_powers_of_two():
+    A = RNG.uniform(0.5, 1.0, size=(42, 42)) * RNG.choice([-1.0, 1.0], size=(42, 42))
+    hi, lo, out = _sv_kernel(A)
+    for e in (-1010, -600, 600, 1000):  # |exponent| >= 1000: scaled in two steps
+        his, los, outs = _sv_kernel(A * 2.0 ** e)
+        assert (his, los) == (hi * 2.0 ** e, lo * 2.0 ** e)
+        np.testing.assert_array_equal(outs, out * 2.0 ** e)
+
+
+def test_singular_values_of_singular_zero_and_nonfinite_matrices():
+    from pcmkit.analysis.jacobian import _sv_all, _sv_measures
+
+    A = RNG.normal(size=(42, 42))
+    A[:, 0] = 0.0  # exactly singular: a zero bidiagonal entry
+    hi, lo, out = _sv_kernel(A)
+    assert lo == 0.0 and out[-1] == 0.0
+    assert _sv_measures(K, A, np.empty(K.sv_work_size(42, 42))) == (0.0, np.inf)
+    B = RNG.normal(size=(42, 20)) @ RNG.normal(size=(20, 42))  # rank 20
+    _assert_sv_close(B)
+    hi, lo, out = _sv_kernel(B)
+    assert lo <= 16 * EPS * hi and np.all(out[20:] <= 16 * EPS * hi)
+    for shape in ((42, 42), (3, 6), (1, 1)):
+        hi, lo, out = _sv_kernel(np.zeros(shape))
+        assert (hi, lo) == (0.0, 0.0) and not out.any()
+    for bad in (np.nan, np.inf, -np.inf):
+        for shape in ((42, 42), (3, 6)):
+            A = RNG.normal(size=shape)
+            A[1, 2] = bad
+            hi, lo, out = _sv_kernel(A)
+            assert np.isnan(hi) and np.isnan(lo) and np.isnan(out).all()
+            work = np.empty(K.sv_work_size(*shape))
+            for kern in (K, REF):
+                with pytest.raises(np.linalg.LinAlgError, match="SVD did not converge"):
+                    _sv_measures(kern, A, work)
+                with pytest.raises(np.linalg.LinAlgError, match="SVD did not converge"):
+                    _sv_all(kern, A, work)
+
+
+def test_singular_values_match_reference():
+    for shape in ((42, 42), (3, 3), (3, 6)):
+        A = RNG.normal(size=shape)
+        work = np.empty(K.sv_work_size(*shape))
+        assert K.sv_work_size(*shape) == REF.sv_work_size(*shape)
+        np.testing.assert_allclose(K.sv_extremes(A, work), REF.sv_extremes(A, work),
+                                   rtol=1e-12)
+        out_k, out_r = np.empty(min(shape)), np.empty(min(shape))
+        K.sv_all(A, work, out_k)
+        REF.sv_all(A, work, out_r)
+        np.testing.assert_allclose(out_k, out_r, rtol=1e-12)

@@ -107,22 +107,25 @@ def test_lean_max_strain_is_the_solutions(keops):
 ])
 def test_stored_values_are_those_at_the_converged_point(keops, monkeypatch, load, limits):
     """Every stored point's measures and strains equal sensitivities() / max_strain of the
-    Solution the wavefront converged to there."""
+    Solution the wavefront converged to there (on the reference path, which builds the
+    Solutions; tests/workspace/test_compiled_path.py checks the compiled path against it)."""
     seen = []
     assess = W._assess
 
-    def spy(robot, sol, parent, opts):
-        out = assess(robot, sol, parent, opts)
+    def spy(robot, sol, parent, opts, **kw):
+        out = assess(robot, sol, parent, opts, **kw)
         seen.append((sol, out))
         return out
 
     monkeypatch.setattr(W, "_assess", spy)
+    monkeypatch.setattr(W, "_COMPILED", False)
     solve_plane(keops, 0.46, load, WavefrontOptions(0.02, limits=limits, max_radius=0.05))
     checked = 0
     for sol, (reason, values, lin) in seen:
         if not values:
             assert reason in ("not_converged", "singular_condition") and lin is None
             continue
+        assert lin is None or isinstance(lin, W._Handover)
         assert sol.converged
         ref = sensitivities(keops, sol).singularity
         np.testing.assert_allclose(values["JT_singular_values"], ref.JT_singular_values,
@@ -139,7 +142,9 @@ def test_stored_values_are_those_at_the_converged_point(keops, monkeypatch, load
 
 def test_fast_path_matches_the_reference_path(keops, monkeypatch):
     """Same stop reasons and, to solver tolerance, the same values as the per-point path it
-    replaced (sensitivities() per point, warm starts with the parent solve's own Jacobian)."""
+    replaced (sensitivities() per point, warm starts from the parent's state with the parent
+    solve's own Jacobian): the solutions agree to the solver's tolerance (residual 1e-9,
+    cond ~300: states to ~1e-7, the parasitic angle to ~5e-9 rad absolute)."""
     kw = {"limits": ("actuator_range",), "max_radius": 0.06}
     fast = workspace(keops, [0.44, 0.46], 0.02, **kw)
     monkeypatch.setattr(W, "_REFERENCE_PATH", True)
@@ -148,7 +153,8 @@ def test_fast_path_matches_the_reference_path(keops, monkeypatch):
     for name in ("inputs", "JT_singular_values", "ik_condition_number",
                  "fk_condition_number", "max_strain", "parasitic_angle"):
         np.testing.assert_allclose(fast[name].values, ref[name].values, rtol=1e-6,
-                                   atol=1e-12, err_msg=name)
+                                   atol=1e-8 if name == "parasitic_angle" else 1e-12,
+                                   err_msg=name)
 
 
 def test_run_statistics_split_the_time(keops):

@@ -87,7 +87,9 @@ class Sensitivities:
     compliance : (6, 6) d(pose)/d(wrench) at fixed inputs: [dp; dphi] = C [dF; dM].
     stiffness : (6, 6) inverse of the compliance (wrench per pose change).
     singularity : SingularityMeasures
-        Computed on first access (SVDs of the solver Jacobians).
+        Computed on first access (singular values of the solver Jacobians: the compiled
+        ``sv_extremes``/``sv_all`` of pcmkit.rod._kernels, or LAPACK's on the reference
+        backend).
     """
 
     J_T: NDArray[np.float64]
@@ -97,22 +99,23 @@ class Sensitivities:
     dparasitic_dposition: NDArray[np.float64] | None
     compliance: NDArray[np.float64]
     stiffness: NDArray[np.float64]
-    # ((LU, piv) of the scaled FK solver Jacobian, J, _Constants, kind)
+    # ((LU, piv) of the scaled FK solver Jacobian, J, _Constants, kind, robot._kern)
     _jacobians: Any = field(repr=False, compare=False, default=None)
 
     @cached_property
     def singularity(self) -> SingularityMeasures:
         """Singularity measures of the solver Jacobians at this solution."""
-        (LU, piv), J, c, kind = self._jacobians
+        (LU, piv), J, c, kind, kern = self._jacobians
         sign = _lu_det_sign(LU, piv)  # of the FK solver Jacobian, factorised by sensitivities
         T_P = self.J_T if c.n_principal == 3 else np.concatenate([self.J_T, self.J_w])
         # the IK sign from the FK one (see _ik_fk_sign): a 3x3 or 6x6 instead of a second
         # (Nz+6)-square determinant
-        fk = (sign, *_sv_measures(J[:, :c.nr] * c.u_fk))
+        work = np.empty(kern.sv_work_size(c.nr, c.nr))
+        fk = (sign, *_sv_measures(kern, J[:, :c.nr] * c.u_fk, work))
         ik = (sign * c.ik_fk_sign * int(np.linalg.slogdet(T_P)[0]),
-              *_sv_measures(J[:, c.icol] * c.u_ik))
+              *_sv_measures(kern, J[:, c.icol] * c.u_ik, work))
         mine = fk if kind == "forward" else ik
-        svT = np.linalg.svd(self.J_T, compute_uv=False)
+        svT = _sv_all(kern, self.J_T, work)
         return SingularityMeasures(
             det_sign=mine[0], min_singular_value=mine[1], condition_number=mine[2],
             fk_det_sign=fk[0], fk_min_singular_value=fk[1], fk_condition_number=fk[2],
@@ -286,7 +289,7 @@ def sensitivities(robot, sol: Solution) -> Sensitivities:
     return Sensitivities(J_T=P[:3, :n], J_w=P[3:, :n], dquaternion_dinputs=dq,
                          dinputs_dpose=din_dpose, dparasitic_dposition=dpar if k == 3 else None,
                          compliance=P[:, n:], stiffness=stiffness,
-                         _jacobians=(lu, J, c, sol.kind))
+                         _jacobians=(lu, J, c, sol.kind, robot._kern))
 
 
 def _pose_sensitivities(robot, sol: Solution, J: NDArray, c: _Constants,
@@ -332,11 +335,24 @@ def _lu_det_sign(lu: NDArray, piv: NDArray) -> int:
     return -int(sign) if swaps % 2 else int(sign)
 
 
-def _sv_measures(A: NDArray) -> tuple[float, float]:
-    """(smallest singular value, condition number) of A, as in _measures."""
-    sv = np.linalg.svd(A, compute_uv=False)
-    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
-    return float(sv[-1]), cond
+def _sv_measures(kern, A: NDArray, work: NDArray) -> tuple[float, float]:
+    """(smallest singular value, 2-norm condition number) of A by ``kern.sv_extremes``
+    (``work``: its buffer); the condition number is infinite if A is exactly singular.
+    Raises numpy.linalg.LinAlgError, as numpy's SVD, if A has a NaN or infinite entry."""
+    hi, lo = kern.sv_extremes(A, work)
+    if not lo >= 0.0:  # NaN
+        raise np.linalg.LinAlgError("SVD did not converge")
+    return lo, (hi / lo if lo > 0.0 else _INF)
+
+
+def _sv_all(kern, A: NDArray, work: NDArray) -> NDArray:
+    """The min(m, n) singular values of the small matrix A, descending, in a new array
+    (``kern.sv_all``); raises numpy.linalg.LinAlgError for a NaN or infinite entry."""
+    out = np.empty(min(A.shape))
+    kern.sv_all(A, work, out)
+    if not out[-1] >= 0.0:
+        raise np.linalg.LinAlgError("SVD did not converge")
+    return out
 
 
 def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeasures, Any]:
@@ -384,20 +400,19 @@ def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeas
     # J scaled once: its first nr columns are the FK solver Jacobian, the IK columns the IK one
     Js = np.multiply(J, w.units, out=w.Js)
     Ai = Js[:, c.icol]
-    svd = np.linalg.svd
-    sv = svd(Js[:, :c.nr], compute_uv=False).tolist()
-    fk_min, fk_cond = sv[-1], (sv[0] / sv[-1] if sv[-1] > 0 else _INF)
-    sv = svd(Ai, compute_uv=False).tolist()
-    ik_min, ik_cond = sv[-1], (sv[0] / sv[-1] if sv[-1] > 0 else _INF)
+    # extreme singular values by the compiled sv_extremes (the same routine as
+    # Sensitivities.singularity: equal results), one call per matrix
+    kern = robot._kern
+    fk_min, fk_cond = _sv_measures(kern, Js[:, :c.nr], w.sv_work)
+    ik_min, ik_cond = _sv_measures(kern, Ai, w.sv_work)
     # the IK Jacobian factorised (in place: Ai becomes the LU) by the solver's own compiled
-    # LU (what its Newton loop would store); numpy for the SVDs (scipy's LAPACK brings a
-    # second multi-threaded OpenBLAS whose idle threads slowed the compiled solver down)
+    # LU (what its Newton loop would store)
     piv_ik = np.zeros(len(Ai), dtype=np.int64)
     regular = bool(_K.lu_factor(Ai, piv_ik))
     ik_sign = _lu_sign(Ai, piv_ik) if regular else int(np.linalg.slogdet(Js[:, c.icol])[0])
     if ik_sign == 0:
         raise np.linalg.LinAlgError("Singular matrix")  # as sensitivities' solve raises
-    svT = svd(P[:3, :c.n], compute_uv=False)
+    svT = _sv_all(kern, P[:3, :c.n], w.sv_work)
     lo = float(svT[-1])
     meas = SingularityMeasures(
         ik_sign, ik_min, ik_cond, fk_sign, fk_min, fk_cond, ik_sign, ik_min, ik_cond, svT,
@@ -449,6 +464,8 @@ class _Scratch:
         self.Kst = np.empty((6, 6))
         self.dq = np.empty((4, n))
         self.dpar = np.empty((3, 3))
+        self.sv_work = np.empty(max(robot._kern.sv_work_size(nr, nr),
+                                    robot._kern.sv_work_size(3, n)))
 
 
 def _scratch(robot, c: _Constants) -> _Scratch:

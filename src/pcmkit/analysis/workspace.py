@@ -60,7 +60,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..solution import Solution, SolverState
-from ..solve import NO_HISTORY
+from ..solve import NO_HISTORY, _apply, _column_units, _columns, _Linearization
+from . import jacobian as _jac
 from .jacobian import sensitivities, singularity_and_linearization
 
 __all__ = [
@@ -201,6 +202,12 @@ class WavefrontOptions:
         otherwise spend up to 11 of them, with line searches, before they fail. 8 keeps every
         reachable point unloaded and at Fx = 10 N + Fz = 50 N and 1 370 of 1 372 at
         Fz = 50 N; 4 would lose 52 and 137 of them under those loads.
+    stall_limit : int
+        A warm-started point gives up when this many fresh Jacobians in a row each find
+        the residual above 0.7 times the one at the fresh Jacobian before (the solver's
+        ``stall_limit``; 0: never). Beyond the reachable edge the residual stagnates at
+        ~1e-2 from the third fresh Jacobian on; reachable points fall 5-1000x per fresh
+        Jacobian. Default 2 (see docs/workspace.md for what it keeps and saves).
     max_radius : float or None
         Points farther than this from the axis are not solved (``grid_limit``); None: the
         longest rod plus the farthest rod base from the axis at home.
@@ -222,6 +229,7 @@ class WavefrontOptions:
     jt_drop_ratio: float = 0.5
     max_iterations: int = 12
     max_jacobians: int = 8
+    stall_limit: int = 2
     max_radius: float | None = None
     orientation: tuple[float, float, float, float] | None = None
     seed_search: float = 0.0
@@ -245,6 +253,10 @@ class WavefrontOptions:
             if (isinstance(v, bool) or not isinstance(v, int | float | np.integer)
                     or not math.isfinite(v) or int(v) != v or v < 1):
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        v = self.stall_limit
+        if (isinstance(v, bool) or not isinstance(v, int | float | np.integer)
+                or not math.isfinite(v) or int(v) != v or v < 0):
+            raise ValueError(f"stall_limit must be an integer >= 0, got {v!r}")
         if self.max_radius is not None and not (math.isfinite(self.max_radius)
                                                 and self.max_radius > 0):
             raise ValueError(f"max_radius must be positive, got {self.max_radius!r}")
@@ -301,16 +313,19 @@ def _input_bounds(robot) -> list[tuple[float, float]]:
     return bounds
 
 
-def _limits_reason(robot, sol, limits: tuple[str, ...]) -> str | None:
+def _limits_reason(robot, inputs: NDArray, joint_tilt: NDArray,
+                   within_material: Callable[[], bool], limits: tuple[str, ...]) -> str | None:
+    """The first limit a converged point violates (``within_material`` is called only if
+    the strain limit is checked), or None."""
     if "actuator_range" in limits:
-        for x, (lo, hi) in zip(sol.inputs.tolist(), _input_bounds(robot), strict=True):
+        for x, (lo, hi) in zip(inputs.tolist(), _input_bounds(robot), strict=True):
             if x < lo or x > hi:
                 return "actuator_range"
     if "joint_tilt" in limits:
-        for rod, tilt in zip(robot.design.rods, sol.joint_tilt, strict=True):
+        for rod, tilt in zip(robot.design.rods, joint_tilt, strict=True):
             if rod.tilt_limit is not None and tilt > rod.tilt_limit:
                 return "joint_tilt"
-    if "strain_limit" in limits and not sol.within_material_limits:
+    if "strain_limit" in limits and not within_material():
         return "strain_limit"
     return None
 
@@ -321,14 +336,15 @@ def _nanmin(a: NDArray) -> float:
     return min(finite) if finite else math.nan
 
 
-def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions
-            ) -> tuple[str, dict, Any]:
+def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions,
+            handover: bool = False) -> tuple[str, dict, Any]:
     """Stop reason and stored values of a solved point, and the exact linearisation there.
 
     The values are those of :func:`pcmkit.analysis.sensitivities` at the converged point;
     the third item is the IK solver Jacobian evaluated at the point (factorised, with its
     transition matrices) for the warm starts of the point's neighbours (None if the point
-    did not converge or that Jacobian is singular).
+    did not converge or that Jacobian is singular); with ``handover`` a :class:`_Handover`
+    of it (with the tangent of the IK solution there) instead.
     """
     if not sol.converged:
         return "not_converged", {}, None
@@ -338,6 +354,10 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions
             sing = sensitivities(robot, sol).singularity
         else:
             sing, lin = singularity_and_linearization(robot, sol)
+            if lin is not None and handover and _PREDICT:
+                st = sol.state
+                lin = _Handover(lin, *_tangent(robot, lin, sol), st.nodes, st.rotation,
+                                st.inputs)
     except (ValueError, np.linalg.LinAlgError):
         return "singular_condition", {}, None
     sv = sing.JT_singular_values
@@ -345,8 +365,6 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions
         sv = np.full(3, np.nan)
         sv[:len(sing.JT_singular_values)] = sing.JT_singular_values[:3]
     # the Solution's arrays are its own (a solve copies the state it starts from): no copies
-    det_sign = int(sing.ik_det_sign)
-    condition = float(sing.ik_condition_number)
     values = {
         "inputs": sol.inputs,
         "quaternion": sol.quaternion,
@@ -354,23 +372,31 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions
         "tilt": float(sol.tilt),
         "JT_singular_values": sv,
         "JT_condition_number": float(sing.JT_condition_number),
-        "ik_condition_number": condition,
+        "ik_condition_number": float(sing.ik_condition_number),
         "ik_min_singular_value": float(sing.ik_min_singular_value),
         "fk_condition_number": float(sing.fk_condition_number),
-        "ik_det_sign": det_sign,
+        "ik_det_sign": int(sing.ik_det_sign),
         "max_strain": _max_strain(robot, sol, opts.limits),
         "joint_tilt": sol.joint_tilt,
     }
+    return _stop_reason(values, parent, opts, lambda: _limits_reason(
+        robot, sol.inputs, sol.joint_tilt, lambda: sol.within_material_limits, opts.limits)), \
+        values, lin
+
+
+def _stop_reason(values: dict, parent: _Point | None, opts: WavefrontOptions,
+                 limits_reason: Callable[[], str | None]) -> str:
+    """The stop reason of a converged point from its values and its parent's (the checks
+    after convergence, in their order; ``limits_reason`` is called last)."""
     pv = parent.values if parent is not None else None
-    if pv is not None and det_sign != pv["ik_det_sign"]:
-        return "singular_det", values, lin
-    if not condition <= opts.max_condition:
-        return "singular_condition", values, lin
-    if pv is not None and (_nanmin(sv) < opts.jt_drop_ratio
+    if pv is not None and values["ik_det_sign"] != pv["ik_det_sign"]:
+        return "singular_det"
+    if not values["ik_condition_number"] <= opts.max_condition:
+        return "singular_condition"
+    if pv is not None and (_nanmin(values["JT_singular_values"]) < opts.jt_drop_ratio
                            * _nanmin(pv["JT_singular_values"])):
-        return "singular_jt", values, lin
-    reason = _limits_reason(robot, sol, opts.limits)
-    return reason or "reachable", values, lin
+        return "singular_jt"
+    return limits_reason() or "reachable"
 
 
 def _max_strain(robot, sol, limits: tuple[str, ...]) -> NDArray[np.float64]:
@@ -386,6 +412,220 @@ def _max_strain(robot, sol, limits: tuple[str, ...]) -> NDArray[np.float64]:
     robot._kern.rod_shapes(st.nodes, length / lay.n_segments, lay.n_steps, lay.prm,
                            lay.outer_radius, np.empty((N, kp, 13)), strain, np.empty((N, kp, 3)))
     return strain.max(axis=1)
+
+
+# start each warm solve from a predicted state (see _predicted) instead of the parent's
+_PREDICT = True
+
+
+@dataclass(frozen=True)
+class _Handover:
+    """What an accepted point hands to its neighbours' warm starts: the exact IK
+    linearisation at the point and the tangent of the IK solution manifold there."""
+
+    lin: Any
+    #: (nfull, 3) d(step over the full column layout)/d(platform position), SI
+    tangent: NDArray[np.float64]
+    #: d(base position)/d(input), d(length)/d(input) at the point (for robot_update)
+    dpos: NDArray[np.float64]
+    dlength: NDArray[np.float64]
+    #: the point's converged state (nodes, platform rotation, inputs; not written)
+    nodes: NDArray[np.float64]
+    R: NDArray[np.float64]
+    inputs: NDArray[np.float64]
+
+
+def _tangent(robot, lin, sol) -> tuple:
+    """The tangent dx/dp of the IK solution at a converged point: -A^-1 dg/dp, with A the
+    scaled IK solver Jacobian (factorised in ``lin``) and dg/dp the platform-position columns
+    of the exact Jacobian just evaluated (the per-thread scratch of the measures). Returned
+    over the full column layout in SI (the position rows are the identity), with the base
+    frame derivatives at the point."""
+    c = _jac._constants(robot)
+    J = _jac._scratch(robot, c).J
+    Nz = c.Nz
+    icol = _columns(robot, "inverse")
+    units = _column_units(robot)[icol]
+    LU, piv = lin.lu
+    T = np.zeros((J.shape[1], 3))
+    ds = np.empty(len(icol))
+    for a in range(3):
+        robot._kern.lu_solve(LU, piv, -J[:, Nz + a], ds)
+        T[icol, a] = ds * units
+        T[Nz + a, a] = 1.0
+    _, dpos, _, dlength = robot.base_frames(sol.state.inputs)
+    return T, dpos, dlength
+
+
+class _NoDefects:
+    """The ``ws`` of :func:`pcmkit.solve._apply` for a predictor step: zero defects (the
+    step is the tangent map of the segment chain, not a Newton step)."""
+
+    def __init__(self, robot) -> None:
+        lay = robot._layout
+        self.defects = np.zeros((lay.n_rods, max(lay.n_segments - 1, 0), 12))
+
+
+def _predicted(robot, parent, h: _Handover, d: NDArray):
+    """The start of a warm solve at ``parent``'s position + ``d``: the parent's state moved
+    along the tangent of the IK solution (``h.tangent @ d``, interior nodes through the
+    parent's segment maps: error O(h^2) where the parent's own state is O(h) off), with the
+    parent's exact linearisation for the chord steps and no solver history. A new Solution
+    sharing the parent's other fields.
+
+    (Measured on keops-delta, see docs/workspace.md: better than the parent's state alone;
+    a Hermite start from the point opposite the parent, or a Jacobian extrapolated from
+    it, saved at most 0.2 iterations at 10 mm and cost iterations and points at 20-40 mm.)
+    """
+    zero = robot.__dict__.get("_workspace_no_defects")
+    if zero is None:
+        zero = robot.__dict__["_workspace_no_defects"] = _NoDefects(robot)
+    st = _apply(robot, parent.state, h.tangent @ d, 1.0, "inverse", zero, h.dpos, h.dlength,
+                h.lin.Phi)
+    st.lin = h.lin
+    st.prev = NO_HISTORY
+    new = object.__new__(Solution)
+    new.__dict__.update(parent.__dict__)
+    new.__dict__["state"] = st
+    return new
+
+
+# the numba backend solves warm points with the compiled per-point steps
+# (pcmkit.rod._wavefront); False: the reference path (robot.inverse, _assess) for all
+_COMPILED = True
+_ORDER = 1.0
+
+
+class _Compiled:
+    """Constants and scratch buffers of the compiled per-point path for one robot and load
+    (see :mod:`pcmkit.rod._wavefront`); :meth:`visit` solves one point."""
+
+    def __init__(self, robot, load: LoadCase, opts: WavefrontOptions) -> None:
+        from ..rod import _kernels as K
+        from ..rod import _wavefront as W
+        from ..solve import (
+            CHORD_CONTRACTION,
+            DEFAULT_STEP_TOL,
+            DEFAULT_TOL,
+            MAX_ROTATION_STEP,
+            STALL_RATIO,
+            _column_units_of_kind,
+        )
+
+        self.K, self.W = K, W
+        self.robot = robot
+        lay = self.lay = robot._layout
+        c = self.c = _jac._constants(robot)
+        N, S, n = lay.n_rods, lay.n_segments, robot.n_inputs
+        nr = c.nr
+        nc = len(c.icol)
+        self.shape = (N, S, nr, n, nc)
+        self.cols = _columns(robot, "inverse")
+        self.units_ik = _column_units_of_kind(robot, "inverse")
+        self.units = _column_units(robot)
+        self.force = np.asarray(load.force, dtype=float) + lay.gravity_force
+        self.moment = np.asarray(load.moment, dtype=float)
+        self.opts = opts
+        self.newton_opts = (lay.Ls, DEFAULT_TOL, DEFAULT_STEP_TOL, int(opts.max_iterations),
+                            int(opts.max_jacobians), int(opts.stall_limit), STALL_RATIO,
+                            CHORD_CONTRACTION, MAX_ROTATION_STEP)
+        self.stresses = "strain_limit" in opts.limits
+        kp = S * lay.n_steps + 1
+        e = np.empty
+        self.zero_defects = np.zeros((N, max(S - 1, 0), 12))
+        self.full, self.dbase, self.dlen = e(nr + n), e((N, 3)), e(N)
+        self.scratch = dict(
+            J=e((nr, nr + n)), LU_fk=e((nr, nr)), piv_fk=np.zeros(nr, dtype=np.int64),
+            P=e((6, n + 6)), Tinv=e((n, c.n_principal)), Kst=e((6, 6)), dq=e((4, n)),
+            dpar=e((3, 3)), Js=e((nr, nr + n)), Y=e((N, kp, 13)), strain=e((N, kp)),
+            curvature=e((N, kp, 3)), stress=e((N, kp)), res=e(nr),
+            defects=e((N, max(S - 1, 0), 12)), tips2=e((N, 13)),
+            work=e(K.sv_work_size(nr, nr)), ds=e(nc), rhs=e(nr), scalars=e(W.N_SCALARS))
+
+    def visit(self, parent: _Handover, parent_point: _Point, position: NDArray, d: NDArray
+              ) -> tuple[str, int, int, int, dict | None, _Handover | None, float]:
+        """Solve the point at ``position`` = the parent's + ``d`` (the reference path's
+        ``visit`` with ``_predicted`` and ``_assess``, in two compiled calls): (stop reason,
+        solver status, Newton iterations, fresh Jacobians, stored values or None, handover
+        for the neighbours or None, seconds in the Newton solve)."""
+        K, W, lay = self.K, self.W, self.lay
+        N, S, nr, n, nc = self.shape
+        nodes, R, inputs = np.empty((N, S, 13)), np.empty((3, 3)), np.empty(n)
+        W.predict_start(parent.nodes, parent.R, parent.inputs, parent.tangent, d,
+                        parent.lin.Phi, parent.dpos, parent.dlength, lay.rod_input, lay.Bm,
+                        lay.nz, lay.z_off, lay.Ls, self.zero_defects, nodes, R, inputs,
+                        self.full, self.dbase, self.dlen)
+        Phi, LU, piv = parent.lin.Phi.copy(), parent.lin.lu[0].copy(), parent.lin.lu[1].copy()
+        position = np.array(position, dtype=float)
+        valid = np.ones(1, dtype=np.int64)
+        info = np.zeros(4)
+        tips = np.zeros((N, 13))
+        Ls, tol, step_tol, max_it, max_jac, stall, stall_ratio, contraction, max_rot = \
+            self.newton_opts
+        t0 = time.perf_counter()
+        K.newton_solve(
+            nodes, position, R, inputs, 1, self.cols, self.units_ik, lay.kind, lay.rod_input,
+            lay.origin, lay.direction, lay.normal, lay.arm, lay.rod_length, lay.base_q,
+            lay.n_steps, lay.jac_steps, lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint,
+            lay.reduced, lay.attach, lay.attach_R, self.force, self.moment, Ls, tol, step_tol,
+            max_it, max_jac, stall, stall_ratio, contraction, max_rot, Phi, LU, piv, valid,
+            info, tips)
+        t_solve = time.perf_counter() - t0
+        code, its, njev = int(info[0]), int(info[1]), int(info[2])
+        if code != K.ST_CONVERGED:
+            # what robot.inverse reports: the warm Newton solve failed, no continuation
+            return "not_converged", _STATUS["continuation_failed"], its, njev, None, None, t_solve
+        c, w = self.c, self.scratch
+        Phi_new, Ai, piv_ik = np.empty_like(Phi), np.empty((nr, nc)), np.zeros(nc, np.int64)
+        T = np.empty((nr + n, 3))
+        dpos, dlength = np.empty((N, 3)), np.empty(N)
+        R_out, q, jt = np.empty((3, 3)), np.empty(4), np.empty(N)
+        svT, max_strain, max_stress = np.empty(min(3, n)), np.empty(N), np.full(N, np.nan)
+        status = W.point_measures(
+            nodes, position, R, inputs, tips, lay.kind, lay.rod_input, lay.origin,
+            lay.direction, lay.normal, lay.arm, lay.rod_length, lay.base_q, lay.n_steps,
+            lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach,
+            lay.attach_R, self.force, self.moment, Ls, self.units, c.icol, c.u_fk, c.u_pose,
+            c.n_principal, lay.outer_radius, lay.section, self.stresses, R_out, q, jt, w["J"],
+            Phi_new, w["LU_fk"], w["piv_fk"], w["P"], w["Tinv"], w["Kst"], w["dq"], w["dpar"],
+            w["Js"], Ai, piv_ik, T, svT, max_strain, max_stress, w["Y"], w["strain"],
+            w["curvature"], w["stress"], dpos, dlength, w["res"], w["defects"], w["tips2"],
+            w["work"], w["ds"], w["rhs"], w["scalars"])
+        ok = _STATUS["converged"]
+        if status in (W.PM_FK_SINGULAR, W.PM_TP_SINGULAR, W.PM_BAD_LENGTH):
+            return "singular_condition", ok, its, njev, None, None, t_solve
+        sc = w["scalars"].tolist()
+        if svT.shape != (3,):
+            svT = np.concatenate([svT, np.full(3 - len(svT), np.nan)])
+        values = {
+            "inputs": inputs, "quaternion": q, "parasitic_angle": sc[W.SC_PARASITIC],
+            "tilt": sc[W.SC_TILT], "JT_singular_values": svT,
+            "JT_condition_number": sc[W.SC_JT_COND], "ik_condition_number": sc[W.SC_IK_COND],
+            "ik_min_singular_value": sc[W.SC_IK_MIN], "fk_condition_number": sc[W.SC_FK_COND],
+            "ik_det_sign": 0, "max_strain": max_strain, "joint_tilt": jt,
+        }
+        if status == W.PM_IK_SINGULAR:
+            # the reference path takes the sign from slogdet; the condition number is then
+            # beyond 1e14 (> max_condition's range of use), so the point stops here
+            sign = int(np.linalg.slogdet(w["Js"][:, c.icol])[0])
+            if sign == 0:
+                return "singular_condition", ok, its, njev, None, None, t_solve
+            values["ik_det_sign"] = sign
+            return "singular_condition", ok, its, njev, values, None, t_solve
+        values["ik_det_sign"] = int(sc[W.SC_IK_SIGN])
+
+        def within_material() -> bool:
+            with np.errstate(invalid="ignore"):
+                return not (np.any(max_strain > lay.strain_limit)
+                            or np.any(max_stress > lay.stress_limit))
+
+        reason = _stop_reason(values, parent_point, self.opts, lambda: _limits_reason(
+            self.robot, inputs, jt, within_material, self.opts.limits))
+        if reason != "reachable":
+            return reason, ok, its, njev, values, None, t_solve
+        hand = _Handover(_Linearization("inverse", Phi_new, (Ai, piv_ik)), T, dpos, dlength,
+                         nodes, R, inputs)
+        return reason, ok, its, njev, values, hand, t_solve
 
 
 def _with_linearization(sol, lin):
@@ -503,14 +743,17 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
     warm_kw: dict[str, Any] = {"force": force, "moment": moment, "enforce_limits": False,
                                "max_iterations": opts.max_iterations,
                                "max_jacobians": int(opts.max_jacobians),
+                               "stall_limit": int(opts.stall_limit) or None,
                                "max_continuation_steps": 0}
     if orientation is not None:
         warm_kw["orientation"] = orientation
     inverse = robot.inverse
     clock = time.perf_counter
+    compiled = (_Compiled(robot, load, opts) if _COMPILED and _PREDICT and not _REFERENCE_PATH
+                and robot.backend == "numba" else None)
     r2 = radius * radius * (1 + 1e-12)
 
-    def visit(i: int, j: int, parent: _Point | None, guess) -> bool:
+    def visit(i: int, j: int, parent: _Point | None, guess, handover=None) -> bool:
         x, y = i * h, j * h
         offset = (0, 0) if parent is None else (parent.i - i, parent.j - j)
         if x * x + y * y > r2:
@@ -519,17 +762,35 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
             seen[(i, j)] = pt
             return False
         t0 = clock()
+        if parent is not None and compiled is not None and handover is not None:
+            reason, status, its, njev, values, hand, t_solve = compiled.visit(
+                handover, parent, (x, y, z),
+                np.array([(i - parent.i) * h, (j - parent.j) * h, 0.0]))
+            pt = _Point(i, j, _CODE[reason], status, its, offset, clock() - t0, values,
+                        njev + (1 if values else 0), t_solve)
+            if hand is not None:
+                front[(i, j)] = (None, hand)
+                queue.append((i, j))
+            points.append(pt)
+            seen[(i, j)] = pt
+            return hand is not None
         if guess is None:
             sol = _cold_solve(robot, [x, y, z], load, orientation)
         else:
+            if handover is not None:
+                guess = _predicted(robot, guess, handover,
+                                   np.array([(i - parent.i) * h, (j - parent.j) * h, 0.0]))
             sol = inverse([x, y, z], guess=guess, **warm_kw)
         t1 = clock()
-        reason, values, lin = _assess(robot, sol, parent, opts)
+        reason, values, lin = _assess(robot, sol, parent, opts, handover=True)
+        handover = None
+        if isinstance(lin, _Handover):
+            handover, lin = lin, lin.lin
         pt = _Point(i, j, _CODE[reason], _STATUS.get(sol.status, _OTHER), int(sol.iterations),
                     offset, clock() - t0, values or None,
                     int(sol.jacobian_evaluations) + (1 if values else 0), t1 - t0)
         if reason == "reachable":
-            front[(i, j)] = _with_linearization(sol, lin)
+            front[(i, j)] = (_with_linearization(sol, lin), handover)
             queue.append((i, j))
         elif parent is None:  # a failed seed: kept aside, the wavefront may still reach it
             failed_seeds.append(pt)
@@ -545,11 +806,11 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
     while queue:
         key = queue.popleft()
         parent = seen[key]
-        guess = front.pop(key)
+        guess, handover = front.pop(key)
         for di, dj in _NEIGHBOURS:
             nb = (key[0] + di, key[1] + dj)
             if nb not in seen:
-                visit(nb[0], nb[1], parent, guess)
+                visit(nb[0], nb[1], parent, guess, handover)
     for pt in failed_seeds:
         if (pt.i, pt.j) not in seen:
             points.append(pt)
@@ -678,10 +939,40 @@ def _run_task(task: tuple[str, float, LoadCase, WavefrontOptions]) -> tuple[str,
 
 
 def _pool_context():
+    """Fork when this process runs a single thread (then nothing can hold a lock across the
+    fork, and the workers start at once with the kernels loaded); otherwise forkserver (or
+    spawn where there is none): a new interpreter imports pcmkit (~0.8 s per worker)."""
     import multiprocessing as mp
 
     methods = mp.get_all_start_methods()
+    if "fork" in methods and _single_threaded():
+        return mp.get_context("fork")
     return mp.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+# OS threads that may run at a fork: jemalloc's purging thread (pyarrow's allocator, started
+# by importing pandas or xarray) takes all of jemalloc's locks in its own fork handlers
+_FORK_SAFE_THREADS = frozenset({"jemalloc_bg_thd"})
+
+
+def _single_threaded() -> bool:
+    """True if this process runs one OS thread (Linux: /proc/self/task) apart from
+    _FORK_SAFE_THREADS; False if it runs more (OpenBLAS's idle worker threads count) or that
+    cannot be told."""
+    import threading
+
+    if threading.active_count() != 1:
+        return False
+    try:
+        tasks = os.listdir("/proc/self/task")
+        others = 0
+        for t in tasks:
+            with open(f"/proc/self/task/{t}/comm") as f:
+                if f.read().strip() not in _FORK_SAFE_THREADS:
+                    others += 1
+        return others == 1
+    except OSError:
+        return False
 
 
 def _manifest(robot, z: NDArray, cases: Sequence[LoadCase], opts: WavefrontOptions) -> dict:
@@ -709,7 +1000,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
               moment: ArrayLike | None = None, *, load_cases: Sequence[LoadCase] | None = None,
               max_parasitic: float = math.radians(10.0), limits: Sequence[str] = LIMITS,
               max_condition: float = 1e12, jt_drop_ratio: float = 0.5,
-              max_iterations: int = 12, max_jacobians: int = 8,
+              max_iterations: int = 12, max_jacobians: int = 8, stall_limit: int = 2,
               max_radius: float | None = None,
               orientation: ArrayLike | None = None, seed_search: float = 0.0,
               jobs: int | None = 1,
@@ -732,7 +1023,8 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         ``load_case`` dimension.
     max_parasitic : float
         Parasitic-angle limit, rad (flag only).
-    limits, max_condition, jt_drop_ratio, max_iterations, max_jacobians, max_radius, \
+    limits, max_condition, jt_drop_ratio, max_iterations, max_jacobians, stall_limit, \
+    max_radius, \
     orientation, seed_search
         See :class:`WavefrontOptions`.
     jobs : int or None
@@ -767,6 +1059,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         step=float(step), max_parasitic=float(max_parasitic), limits=tuple(limits),
         max_condition=float(max_condition), jt_drop_ratio=float(jt_drop_ratio),
         max_iterations=int(max_iterations), max_jacobians=int(max_jacobians),
+        stall_limit=stall_limit,
         max_radius=None if max_radius is None else float(max_radius),
         orientation=None if orientation is None else tuple(float(v) for v in
                                                            np.asarray(orientation).ravel()),
@@ -803,6 +1096,10 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
             planes[key] = st.read(key)
     resumed = len(planes)
     todo = [t for t in tasks if t[0] not in planes]
+    # middle planes first: they are the largest, so the last ones to finish are small and
+    # the lanes end together (the result does not depend on the order)
+    mid = 0.5 * (zs[0] + zs[-1])
+    todo.sort(key=lambda t: abs(t[1] - mid) * _ORDER)
     total = len(tasks)
     t_wall = time.perf_counter()
 
@@ -821,34 +1118,100 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         for key, zk, case, o in todo:
             finished(key, solve_plane(robot, zk, case, o))
     else:
-        ctx = _pool_context()
-        saved = {v: os.environ.get(v) for v in _THREAD_VARS}
-        os.environ.update({v: "1" for v in _THREAD_VARS})
-        try:
-            pool = ctx.Pool(njobs, initializer=_init_worker,
-                            initargs=(robot.design, robot.backend))
-        finally:
-            for v, old in saved.items():
-                if old is None:
-                    os.environ.pop(v, None)
-                else:
-                    os.environ[v] = old
-        try:
-            # largest planes first is unknown in advance: keep the given order
-            for key, plane in pool.imap_unordered(_run_task, todo):
-                finished(key, plane)
-            pool.close()
-        except BaseException:
-            pool.terminate()
-            raise
-        finally:
-            pool.join()
+        _run_parallel(robot, todo, njobs, finished)
     wall = time.perf_counter() - t_wall
     if stats is not None:
         stats.update(_run_stats(planes, [t[0] for t in todo], wall, resumed))
     ds = _assemble(robot, zs, cases, opts, [[planes[_task_key(c, k)] for k in range(len(zs))]
                                             for c in range(len(cases))], single)
     return ds
+
+
+def _run_parallel(robot, todo: Sequence[tuple], njobs: int,
+                  finished: Callable[[str, dict], None]) -> None:
+    """Solve the tasks in ``njobs`` lanes: ``njobs - 1`` worker processes and this process.
+
+    This process already has the kernels loaded, so it solves planes from the first moment
+    while the workers start (a new process imports pcmkit and loads the compiled kernels:
+    ~0.8 s, a sixth of a whole keops-delta map at 10 mm). Tasks are handed out one at a
+    time from the given order to whichever lane is free; ``finished`` is called here, in
+    this process's main thread, for every plane (any lane), so the store is written from
+    one place only. A worker's exception is raised here after the pool is stopped.
+    """
+    import queue
+    import threading
+
+    pending = deque(todo)
+    lock = threading.Lock()
+    done: queue.SimpleQueue = queue.SimpleQueue()
+
+    def take():
+        with lock:
+            return pending.popleft() if pending else None
+
+    ctx = _pool_context()
+    saved = {v: os.environ.get(v) for v in _THREAD_VARS}
+    os.environ.update({v: "1" for v in _THREAD_VARS})
+    try:
+        pool = ctx.Pool(njobs - 1, initializer=_init_worker,
+                        initargs=(robot.design, robot.backend))
+    finally:
+        for v, old in saved.items():
+            if old is None:
+                os.environ.pop(v, None)
+            else:
+                os.environ[v] = old
+    outstanding = 0
+
+    def submit() -> bool:
+        task = take()
+        if task is None:
+            return False
+        pool.apply_async(_run_task, (task,), callback=on_result, error_callback=on_error)
+        return True
+
+    def on_result(result) -> None:  # in the pool's result thread
+        if submit():
+            done.put(None)  # one more task outstanding (counted before this one's end)
+        done.put(result)
+
+    def on_error(exc) -> None:
+        done.put(exc)
+
+    try:
+        for _ in range(njobs - 1):
+            outstanding += submit()
+        while True:
+            while True:  # what the workers finished so far
+                try:
+                    item = done.get_nowait()
+                except queue.Empty:
+                    break
+                outstanding += _handle(item, finished)
+            task = take()
+            if task is None:
+                break
+            key, z, load, opts = task
+            finished(key, solve_plane(robot, z, load, opts))
+        while outstanding > 0:
+            outstanding += _handle(done.get(), finished)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+
+
+def _handle(item, finished: Callable[[str, dict], None]) -> int:
+    """One message of :func:`_run_parallel`'s queue; returns the change of the number of
+    outstanding worker tasks."""
+    if item is None:
+        return 1
+    if isinstance(item, BaseException):
+        raise item
+    finished(*item)
+    return -1
 
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
@@ -1007,6 +1370,7 @@ def _assemble(robot, zs: NDArray, cases: Sequence[LoadCase], opts: WavefrontOpti
         "jt_drop_ratio": opts.jt_drop_ratio,
         "max_iterations": opts.max_iterations,
         "max_jacobians": opts.max_jacobians,
+        "stall_limit": opts.stall_limit,
         "max_radius": (opts.max_radius if opts.max_radius is not None
                        else _default_radius(robot)),
         "seed_search": opts.seed_search,

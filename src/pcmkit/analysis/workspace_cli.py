@@ -92,14 +92,14 @@ def _number(option: str, item: str, text: str) -> float:
     return value
 
 
-def _count(option: str):
+def _count(option: str, least: int = 1):
     def convert(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-        if value < 1:
-            raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+        if value < least:
+            raise argparse.ArgumentTypeError(f"must be at least {least}, got {text!r}")
         return value
 
     convert.__name__ = option
@@ -145,6 +145,10 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--max-jacobians", type=_count("--max-jacobians"), default=8,
                    help="fresh Jacobian evaluations per warm-started point (8): points beyond "
                         "the reachable edge fail after these instead of 12 iterations")
+    p.add_argument("--stall-limit", type=_count("--stall-limit", 0), default=2,
+                   help="a warm-started point gives up after this many fresh Jacobians in a "
+                        "row that each left the residual above 0.7 times the one before "
+                        "(2; 0: never)")
     p.add_argument("--max-radius", type=_positive("--max-radius"), metavar="R",
                    help="do not solve farther than R m from the axis (default: from the design)")
     p.add_argument("--seed-search", type=float, default=0.0, metavar="R",
@@ -275,7 +279,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
         opts = _api(options, ws.WavefrontOptions, step=args.step, limits=limits,
                     seed_search=args.seed_search,
                     max_iterations=args.max_iterations, max_jacobians=args.max_jacobians,
-                    max_condition=args.max_condition,
+                    stall_limit=args.stall_limit, max_condition=args.max_condition,
                     orientation=None if orientation is None else tuple(orientation))
         loads = cases or [ws.LoadCase.from_wrench(force, moment)]
         zs = _api(options, ws.axis_range, robot, dz, loads, opts)
@@ -301,7 +305,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
                   load_cases=cases, max_parasitic=math.radians(args.max_parasitic),
                   limits=limits, max_condition=args.max_condition,
                   max_iterations=args.max_iterations, max_jacobians=args.max_jacobians,
-                  max_radius=args.max_radius,
+                  stall_limit=args.stall_limit, max_radius=args.max_radius,
                   orientation=orientation, seed_search=args.seed_search, jobs=args.jobs,
                   store=store, fresh=args.fresh, progress=update)
     except StoreMismatchError:

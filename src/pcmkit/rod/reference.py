@@ -420,3 +420,30 @@ def sensitivity_solve(J, u_fk, u_pose, Ls, k, e, LU, piv, P, Tinv, Kst, dq, dpar
         Kst[:, :] = np.inf
         return 3
     return 0
+
+
+SV_LANES = 8
+
+
+def sv_work_size(m, n):
+    """Same contract as pcmkit.rod._kernels.sv_work_size."""
+    return max(m, n) * min(m, n) + 12 * min(m, n) + 4 * SV_LANES + 2 * max(m, n)
+
+
+def _sv(A):
+    """Singular values of A (descending) by LAPACK; NaN if A has a NaN or infinite entry."""
+    A = np.asarray(A, dtype=float)
+    if not np.isfinite(A).all():
+        return np.full(min(A.shape), np.nan)
+    return np.linalg.svd(A, compute_uv=False)
+
+
+def sv_extremes(A, work):
+    """NumPy twin of the kernels' sv_extremes: (largest, smallest) singular value of A."""
+    sv = _sv(A)
+    return float(sv[0]), float(sv[-1])
+
+
+def sv_all(A, work, out):
+    """NumPy twin of the kernels' sv_all: the min(m, n) singular values, descending."""
+    out[:] = _sv(A)
