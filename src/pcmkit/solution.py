@@ -92,7 +92,8 @@ class Solution:
         True when the scaled residual is below tolerance AND the last Newton step was small.
     status : str
         "converged", "max_iterations", "singular_jacobian", "line_search_failed",
-        "input_out_of_range", "not_finite" or "continuation_failed".
+        "stalled" (only with the solve option ``stall_limit``), "input_out_of_range",
+        "not_finite" or "continuation_failed".
     message : str
         Human-readable reason.
     kind : str

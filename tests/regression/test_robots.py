@@ -261,3 +261,55 @@ def test_max_jacobians_bounds_the_fresh_jacobians(backend):
     for bad in (0, 1.5, True):
         with pytest.raises(ValueError, match="max_jacobians"):
             r.forward(target, guess=g, max_jacobians=bad)
+
+
+@pytest.mark.parametrize("backend", ["numba", "reference"])
+def test_stall_limit_gives_up_where_no_solution_is(backend):
+    """Walking out of the reachable region with warm IK solves: the first target without a
+    solution costs many fresh Jacobians without the stall rule and ends early as 'stalled'
+    with it; the solves before it are the same with and without it."""
+    r = pcmkit.load_design("keops-delta", steps_per_segment=3, backend=backend)
+    kw = {"enforce_limits": False, "max_iterations": 12, "max_jacobians": 8,
+          "max_continuation_steps": 0}
+    guess = r.inverse([0.0, 0.0, 0.46])
+    for k in range(1, 40):
+        target = [0.01 * k, 0.0, 0.46]
+        free = r.inverse(target, guess=guess, **kw)
+        if not free.converged:
+            break
+        stalled = r.inverse(target, guess=guess, stall_limit=2, **kw)
+        np.testing.assert_array_equal(stalled.inputs, free.inputs)
+        assert stalled.iterations == free.iterations
+        guess = free
+    else:
+        pytest.fail("the walk did not leave the reachable region")
+    assert k >= 5 and free.jacobian_evaluations >= 4
+    from pcmkit import solve as S
+
+    prob = S._Problem("inverse", None, np.array(target), None, np.zeros(3), np.zeros(3))
+    ws = S._Workspace(r, 8, stall_limit=2)
+    res = S._newton(r, guess.state, prob, ws, 1e-9, 1e-6, 12)
+    assert res.status == "stalled" and not res.converged
+    assert "2 fresh Jacobians in a row" in res.message
+    assert res.jacobian_evaluations < free.jacobian_evaluations
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="stall_limit"):
+            r.inverse(target, guess=guess, stall_limit=bad)
+
+
+def test_stall_rule_is_the_same_in_both_newton_loops(monkeypatch):
+    """The compiled Newton loop and the Python one (the reference backend's) give up at the
+    same fresh Jacobian."""
+    from pcmkit import solve as S
+
+    r = pcmkit.load_design("keops-delta")
+    guess = r.inverse([0.09, 0.0, 0.46])
+    prob = S._Problem("inverse", None, np.array([0.12, 0.0, 0.46]), None, np.zeros(3),
+                      np.zeros(3))
+    out = []
+    for loop in (S._newton_compiled, S._newton_py):
+        monkeypatch.setattr(S, "_newton_compiled", loop)
+        res = S._newton(r, guess.state, prob, S._Workspace(r, 8, stall_limit=2), 1e-9, 1e-6,
+                        12)
+        out.append((res.status, res.iterations, res.jacobian_evaluations))
+    assert out[0] == out[1] and out[0][0] == "stalled"

@@ -470,6 +470,27 @@ def test_singular_values_of_clusters_and_graded_matrices():
         _assert_sv_close(A)
 
 
+def test_singular_values_of_clusters_of_several_sizes_at_both_ends():
+    """Multiple and nearly multiple extreme values (the Laguerre steps of sv_extremes'
+    multiplicity model): sigma_max to 4 eps, a well conditioned sigma_min to 1e-12."""
+    n = 42
+    U, _ = np.linalg.qr(RNG.normal(size=(n, n)))
+    V, _ = np.linalg.qr(RNG.normal(size=(n, n)))
+    for m in (2, 3, 5, 12, 20, 41):
+        for spread in (0.0, 1e-14, 1e-9, 1e-6):
+            top = 1.0 - spread * np.arange(m)
+            for s in (np.concatenate([top, np.linspace(0.8, 0.1, n - m)]),
+                      np.concatenate([np.linspace(1.0, 0.2, n - m), 0.1 * top[::-1]])):
+                s = np.sort(s)[::-1]
+                hi, lo = _assert_sv_close((U * s) @ V.T, s, rtol_max=4e-15)
+                assert abs(lo - s[-1]) <= 1e-12 * s[-1], (m, spread, lo, s[-1])
+    # exactly equal values: an orthogonal matrix (all 42), diagonal ones with repeats
+    for A in (3.0 * U, np.eye(n), np.diag(np.repeat([2.0, 1.0, 0.5], 14)), np.eye(5)):
+        sv = np.linalg.svd(A, compute_uv=False)
+        hi, lo = _assert_sv_close(A, sv, rtol_max=4e-15)
+        assert abs(lo - sv[-1]) <= 1e-12 * sv[-1]
+
+
 def test_singular_values_scale_exactly_by_powers_of_two():
     A = RNG.uniform(0.5, 1.0, size=(42, 42)) * RNG.choice([-1.0, 1.0], size=(42, 42))
     hi, lo, out = _sv_kernel(A)

@@ -100,6 +100,7 @@ def test_workspace_command(tmp_path, capsys):
     assert "workspace written to" in text and "Fz10" in text
     ds = read_netcdf(out)
     assert ds.attrs["limits"] == "actuator_range,joint_tilt,strain_limit"
+    assert ds.attrs["stall_limit"] == 2 and ds.attrs["max_jacobians"] == 8
     assert (tmp_path / "pts.csv").exists()
     assert not (tmp_path / "ws.nc.parts").exists()
 
@@ -128,6 +129,7 @@ def test_workspace_command_json_and_paper_cases(tmp_path, capsys):
      "--load-cases"),
     (["--z", "0.46", "--step", "0.01", "--orientation", "1,0,0,0"], "--orientation"),
     (["--z", "0.46", "--step", "0.01", "--jobs", "0"], "--jobs"),
+    (["--z", "0.46", "--step", "0.01", "--stall-limit", "-1"], "--stall-limit"),
 ])
 def test_workspace_command_bad_arguments(tmp_path, capsys, args, option):
     rc = main(["workspace", "keops-delta", *args, "--out", str(tmp_path / "ws.nc")])

@@ -19,7 +19,9 @@ from pcmkit.io.results import StoreMismatchError, read_netcdf
 xr = pytest.importorskip("xarray")
 
 Z = [0.40, 0.42, 0.44, 0.46, 0.48]
-ARGS = ["workspace", "keops-delta", "--z", "0.40:0.48:5", "--step", "0.02",
+# a 10 mm grid: each plane takes ~0.1 s, so the kill lands between planes (at 20 mm the
+# compiled wavefront finished a plane in ~25 ms, close to the poll interval)
+ARGS = ["workspace", "keops-delta", "--z", "0.40:0.48:5", "--step", "0.01",
         "--force", "0,0,10", "--limits", "actuator_range", "--jobs", "1", "--no-progress"]
 
 
@@ -31,7 +33,7 @@ def keops():
 @pytest.fixture(scope="module")
 def reference(keops):
     """The uninterrupted result, computed in this process."""
-    return workspace(keops, Z, 0.02, force=[0, 0, 10], limits=("actuator_range",))
+    return workspace(keops, Z, 0.01, force=[0, 0, 10], limits=("actuator_range",))
 
 
 def _planes(directory):
@@ -74,12 +76,12 @@ def test_resume_after_kill_reproduces_the_result(tmp_path, reference):
 def test_store_resumes_in_process(tmp_path, keops, reference):
     store = tmp_path / "parts"
     stats: dict = {}
-    first = workspace(keops, Z[:2], 0.02, force=[0, 0, 10], limits=("actuator_range",),
+    first = workspace(keops, Z[:2], 0.01, force=[0, 0, 10], limits=("actuator_range",),
                       store=store, stats=stats)
     assert stats["planes_computed"] == 2 and stats["planes_resumed"] == 0
     assert len(_planes(store)) == 2
     again: dict = {}
-    second = workspace(keops, Z[:2], 0.02, force=[0, 0, 10], limits=("actuator_range",),
+    second = workspace(keops, Z[:2], 0.01, force=[0, 0, 10], limits=("actuator_range",),
                        store=store, stats=again)
     assert again["planes_computed"] == 0 and again["planes_resumed"] == 2
     xr.testing.assert_identical(first, second)

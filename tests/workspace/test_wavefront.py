@@ -156,6 +156,9 @@ def test_parasitic_flag_does_not_stop_the_front(keops):
     ({"step": 0.01, "max_iterations": 0}, "max_iterations"),
     ({"step": 0.01, "max_jacobians": 0}, "max_jacobians"),
     ({"step": 0.01, "max_jacobians": "a"}, "max_jacobians"),
+    ({"step": 0.01, "stall_limit": -1}, "stall_limit"),
+    ({"step": 0.01, "stall_limit": 1.5}, "stall_limit"),
+    ({"step": 0.01, "stall_limit": True}, "stall_limit"),
     ({"step": 0.01, "max_iterations": float("nan")}, "max_iterations"),
     ({"step": 0.01, "seed_search": -1.0}, "seed_search"),
 ])

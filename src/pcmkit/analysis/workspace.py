@@ -493,7 +493,6 @@ def _predicted(robot, parent, h: _Handover, d: NDArray):
 # the numba backend solves warm points with the compiled per-point steps
 # (pcmkit.rod._wavefront); False: the reference path (robot.inverse, _assess) for all
 _COMPILED = True
-_ORDER = 1.0
 
 
 class _Compiled:
@@ -530,6 +529,7 @@ class _Compiled:
                             int(opts.max_jacobians), int(opts.stall_limit), STALL_RATIO,
                             CHORD_CONTRACTION, MAX_ROTATION_STEP)
         self.stresses = "strain_limit" in opts.limits
+        self.jt_from_tangent = c.n_principal == 3 and n == 3
         kp = S * lay.n_steps + 1
         e = np.empty
         self.zero_defects = np.zeros((N, max(S - 1, 0), 12))
@@ -586,7 +586,8 @@ class _Compiled:
             lay.direction, lay.normal, lay.arm, lay.rod_length, lay.base_q, lay.n_steps,
             lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach,
             lay.attach_R, self.force, self.moment, Ls, self.units, c.icol, c.u_fk, c.u_pose,
-            c.n_principal, lay.outer_radius, lay.section, self.stresses, R_out, q, jt, w["J"],
+            c.n_principal, lay.outer_radius, lay.section, self.stresses, self.jt_from_tangent,
+            R_out, q, jt, w["J"],
             Phi_new, w["LU_fk"], w["piv_fk"], w["P"], w["Tinv"], w["Kst"], w["dq"], w["dpar"],
             w["Js"], Ai, piv_ik, T, svT, max_strain, max_stress, w["Y"], w["strain"],
             w["curvature"], w["stress"], dpos, dlength, w["res"], w["defects"], w["tips2"],
@@ -1099,7 +1100,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
     # middle planes first: they are the largest, so the last ones to finish are small and
     # the lanes end together (the result does not depend on the order)
     mid = 0.5 * (zs[0] + zs[-1])
-    todo.sort(key=lambda t: abs(t[1] - mid) * _ORDER)
+    todo.sort(key=lambda t: abs(t[1] - mid))
     total = len(tasks)
     t_wall = time.perf_counter()
 

@@ -1575,6 +1575,7 @@ def robot_update(nodes, Phi_store, defects_raw_scale, dz, dbase, dlen, Bm, nz, z
     dX2 = np.empty(N_XI)
     qn = np.empty(4)
     ex = np.empty(4)
+    ex_in = np.empty(3)
     for i in range(N):
         zo = z_off[i]
         nzi = nz[i]
@@ -1609,7 +1610,6 @@ def robot_update(nodes, Phi_store, defects_raw_scale, dz, dbase, dlen, Bm, nz, z
                 node[a] += alpha * dX[a]
                 node[7 + a] += alpha * dX[6 + a]
                 node[10 + a] += alpha * dX[9 + a]
-            ex_in = np.empty(3)
             for a in range(3):
                 ex_in[a] = alpha * dX[3 + a]
             quat_exp(ex_in, ex)
@@ -2372,7 +2372,8 @@ def sensitivity_solve(J, u_fk, u_pose, Ls, k, e, LU, piv, P, Tinv, Kst, dq, dpar
 # update, the right reflector's update and the next column's v^T A), then the singular values
 # of the bidiagonal B from Sturm counts of B^T B by the stationary qd transform (relatively
 # accurate for a bidiagonal: Demmel-Kahan, Fernando-Parlett), SV_LANES shifts per sweep over
-# B: safeguarded Newton steps + bisection for the two extremes, multisection for sv_all.
+# B: Laguerre steps (for simple, multiple and clustered roots) + bisection for the two
+# extremes, multisection for sv_all.
 SV_LANES = 8
 _SV_EPS = 2.220446049250313e-16
 _SV_PIVMIN = 1e-290  # |pivot| below this counts as -pivmin (the data is scaled to max|a| < 1)
@@ -2644,41 +2645,82 @@ def _sv_multisection(q, ee, N, t, lo, hi, K, x, sl, c):
 
 
 @njit(**_JIT, inline="always")
-def _sv_qd_dstep(qi, ei, eq, s, sp, g, x, c):
-    """_sv_qd_step with the derivatives: s' = ds/dx and g += d log|pivot| / dx."""
+def _sv_qd_dstep(qi, ei, eq, s, sp, spp, g, h, x, c):
+    """_sv_qd_step with the derivatives s' = ds/dx, s'' and g += d log|pivot| / dx,
+    h -= d^2 log|pivot| / dx^2."""
     dp = qi + s
     if dp < _SV_PIVMIN:
         c += 1.0
         if dp > -_SV_PIVMIN:
             dp = -_SV_PIVMIN
     r = 1.0 / dp
-    g += sp * r
-    return (ei * s) * r - x, eq * sp * (r * r) - 1.0, g, c
+    t = sp * r
+    g += t
+    h += t * t - spp * r
+    u = eq * (r * r)
+    return (ei * s) * r - x, u * sp - 1.0, u * (spp - 2.0 * sp * t), g, h, c
 
 
 @njit(**_JIT)
 def _sv_counts_newton(q, ee, N, x, c, g):
-    """_sv_counts (8 lanes), and g = d/dx log|det(B^T B - x)| = -sum_j 1 / (lambda_j - x)
-    at every shift (from the derivative of the qd recurrence): its Newton step."""
+    """_sv_counts (8 lanes), g = d/dx log|det(B^T B - x)| = sum_j 1 / (x - lambda_j) at
+    every shift (from the derivatives of the qd recurrence: its Newton step) and, returned,
+    the 8 values h = -dg/dx = sum_j 1 / (x - lambda_j)^2."""
     x0, x1, x2, x3, x4, x5, x6, x7 = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7]
     s0, s1, s2, s3, s4, s5, s6, s7 = -x0, -x1, -x2, -x3, -x4, -x5, -x6, -x7
     c0 = c1 = c2 = c3 = c4 = c5 = c6 = c7 = 0.0
     p0 = p1 = p2 = p3 = p4 = p5 = p6 = p7 = -1.0
+    r0 = r1 = r2 = r3 = r4 = r5 = r6 = r7 = 0.0
     g0 = g1 = g2 = g3 = g4 = g5 = g6 = g7 = 0.0
+    h0 = h1 = h2 = h3 = h4 = h5 = h6 = h7 = 0.0
     for i in range(N):
         qi = q[i]
         ei = ee[i] if i < N - 1 else 0.0
         eq = ei * qi
-        s0, p0, g0, c0 = _sv_qd_dstep(qi, ei, eq, s0, p0, g0, x0, c0)
-        s1, p1, g1, c1 = _sv_qd_dstep(qi, ei, eq, s1, p1, g1, x1, c1)
-        s2, p2, g2, c2 = _sv_qd_dstep(qi, ei, eq, s2, p2, g2, x2, c2)
-        s3, p3, g3, c3 = _sv_qd_dstep(qi, ei, eq, s3, p3, g3, x3, c3)
-        s4, p4, g4, c4 = _sv_qd_dstep(qi, ei, eq, s4, p4, g4, x4, c4)
-        s5, p5, g5, c5 = _sv_qd_dstep(qi, ei, eq, s5, p5, g5, x5, c5)
-        s6, p6, g6, c6 = _sv_qd_dstep(qi, ei, eq, s6, p6, g6, x6, c6)
-        s7, p7, g7, c7 = _sv_qd_dstep(qi, ei, eq, s7, p7, g7, x7, c7)
+        s0, p0, r0, g0, h0, c0 = _sv_qd_dstep(qi, ei, eq, s0, p0, r0, g0, h0, x0, c0)
+        s1, p1, r1, g1, h1, c1 = _sv_qd_dstep(qi, ei, eq, s1, p1, r1, g1, h1, x1, c1)
+        s2, p2, r2, g2, h2, c2 = _sv_qd_dstep(qi, ei, eq, s2, p2, r2, g2, h2, x2, c2)
+        s3, p3, r3, g3, h3, c3 = _sv_qd_dstep(qi, ei, eq, s3, p3, r3, g3, h3, x3, c3)
+        s4, p4, r4, g4, h4, c4 = _sv_qd_dstep(qi, ei, eq, s4, p4, r4, g4, h4, x4, c4)
+        s5, p5, r5, g5, h5, c5 = _sv_qd_dstep(qi, ei, eq, s5, p5, r5, g5, h5, x5, c5)
+        s6, p6, r6, g6, h6, c6 = _sv_qd_dstep(qi, ei, eq, s6, p6, r6, g6, h6, x6, c6)
+        s7, p7, r7, g7, h7, c7 = _sv_qd_dstep(qi, ei, eq, s7, p7, r7, g7, h7, x7, c7)
     c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7] = c0, c1, c2, c3, c4, c5, c6, c7
     g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7] = g0, g1, g2, g3, g4, g5, g6, g7
+    return h0, h1, h2, h3, h4, h5, h6, h7
+
+
+@njit(**_JIT)
+def _sv_counts_newton4(q, ee, N, x, c, g, k):
+    """_sv_counts_newton for the 4 lanes k..k+3 only (one target left): c, g there, and
+    the 4 values h returned twice (an 8-tuple, as _sv_counts_newton's)."""
+    x0, x1, x2, x3 = x[k], x[k + 1], x[k + 2], x[k + 3]
+    s0, s1, s2, s3 = -x0, -x1, -x2, -x3
+    c0 = c1 = c2 = c3 = 0.0
+    p0 = p1 = p2 = p3 = -1.0
+    r0 = r1 = r2 = r3 = 0.0
+    g0 = g1 = g2 = g3 = 0.0
+    h0 = h1 = h2 = h3 = 0.0
+    for i in range(N):
+        qi = q[i]
+        ei = ee[i] if i < N - 1 else 0.0
+        eq = ei * qi
+        s0, p0, r0, g0, h0, c0 = _sv_qd_dstep(qi, ei, eq, s0, p0, r0, g0, h0, x0, c0)
+        s1, p1, r1, g1, h1, c1 = _sv_qd_dstep(qi, ei, eq, s1, p1, r1, g1, h1, x1, c1)
+        s2, p2, r2, g2, h2, c2 = _sv_qd_dstep(qi, ei, eq, s2, p2, r2, g2, h2, x2, c2)
+        s3, p3, r3, g3, h3, c3 = _sv_qd_dstep(qi, ei, eq, s3, p3, r3, g3, h3, x3, c3)
+    c[k], c[k + 1], c[k + 2], c[k + 3] = c0, c1, c2, c3
+    g[k], g[k + 1], g[k + 2], g[k + 3] = g0, g1, g2, g3
+    return h0, h1, h2, h3, h0, h1, h2, h3
+
+
+@njit(**_JIT, inline="always")
+def _sv_laguerre(n, m, ag, h):
+    """Laguerre's step for a root of multiplicity m of a degree n real-rooted polynomial from
+    a point outside its roots with |p'/p| = ag, h = sum 1/d_j^2: exact for an m-fold root
+    and n - m equal others; for m = 1 it does not overshoot the nearest root."""
+    disc = max((n - m) / m * (n * h - ag * ag), 0.0)
+    return n / (ag + math.sqrt(disc))
 
 
 @njit(**_JIT)
@@ -2687,19 +2729,26 @@ def _sv_extreme_pair(q, ee, N, br, x, c, g):
     eigenvalue of B^T B until hi - lo <= 4 eps hi (or hi_min <= _SV_FLOOR).
 
     Each target has 4 lanes per sweep. Its base point b is its best bound on the outer side
-    (hi for the largest, lo for the smallest: there log|det(B^T B - x)| has all roots on one
-    side, and Newton steps from it approach the extreme root monotonically); with delta =
-    1/|g(b)| the lanes are b -+ delta and b -+ 2 delta (Newton, and Newton for a double root:
-    the top values come in degenerate pairs), b -+ m delta with m the number of eigenvalues
-    in the bracket (>= 4; Newton for a cluster seen from afar), and the bracket's midpoint
-    (at least one bit per sweep) or, once delta < 1e-12 b, the Newton point moved by 3 eps
-    towards the root (which closes the bracket when Newton has converged). Points outside
-    the bracket are replaced by bisection points; every point is classified by its count
-    alone.
+    (hi for the largest, lo for the smallest), where all roots lie on one side. From g =
+    d log|det| / dx and h = -dg/dx at b (_sv_counts_newton), with me = g^2 / h (the
+    multiplicity the roots look like from b: 1 for a simple root, m for m equal ones), the
+    distances d1 = L(1) and dm = L(me) of Laguerre's steps (_sv_laguerre: L(1) does not
+    overshoot the nearest root and is cubic for a simple one; L(me) is exact for a multiple
+    root, and for a cluster of nearly equal values seen from afar) give the lanes, with z =
+    min(dm, hi - lo) and m2 = 1.5 eps b: b -+ (d1 - m2), b -+ (z - phi (z - d1)), b -+ (z -
+    phi^3 (z - d1) - m2) and b -+ (dm + m2) (or d1 + m2 for a simple root: the point beyond
+    it that closes the bracket). phi (1/16 at first) adapts to how good z has been: squared
+    when the third lane fell short of the root and the fourth beyond it, its square root
+    when the second and third overshot. Within 20 eps the last sweep splits the bracket in
+    5. Points outside the bracket are replaced by bisection points; every point is
+    classified by its count alone, so the brackets are Sturm-count exact whatever the
+    steps' quality. A cluster of 12 equal values takes no more sweeps than a simple value.
     """
     tmax = N - 1.0
+    n = float(N)
     gb_max = gb_min = 0.0  # g at the base points (0: not known yet)
-    nlo_max, nhi_min = 0.0, float(N)  # counts at lo_max, hi_min (bounds until known)
+    hb_max = hb_min = 0.0  # h at the base points
+    phi_max = phi_min = 0.0625  # lanes 1, 2 at offsets phi, phi^3 of w from z
     for _ in range(600):
         lo_a, lo_b, hi_a, hi_b = br[0], br[1], br[2], br[3]
         done_a = hi_a - lo_a <= 4.0 * _SV_EPS * hi_a
@@ -2709,51 +2758,83 @@ def _sv_extreme_pair(q, ee, N, br, x, c, g):
         for side in range(2):
             lo, hi = br[side], br[2 + side]
             k = 4 * side
-            gb = gb_max if side == 0 else gb_min
-            if gb == 0.0 or not abs(gb) < np.inf:
-                b = hi if side == 0 else lo  # evaluate g at the base first
+            if done_a if side == 0 else done_b:
+                for j in range(4):
+                    x[k + j] = hi
+                continue
+            gb, hb = (gb_max, hb_max) if side == 0 else (gb_min, hb_min)
+            ag = abs(gb)
+            if not (0.0 < ag < np.inf and 0.0 < hb < np.inf):
+                b = hi if side == 0 else lo  # evaluate g and h at the base first
                 x[k] = b
                 for j in range(1, 4):
                     x[k + j] = lo + (hi - lo) * (0.25 * j)
                 continue
-            # eigenvalues in the bracket (a cluster): Newton for a root of that multiplicity
-            mult = max(N - nlo_max if side == 0 else nhi_min, 4.0)
-            if side == 0:
-                b, dlt = hi, 1.0 / gb  # gb > 0 above all roots: Newton goes down
-                y1, y2, y3 = b - dlt, b - 2.0 * dlt, b - mult * dlt
-                y4 = y1 - 3.0 * _SV_EPS * y1
-            else:
-                b, dlt = lo, -1.0 / gb  # gb < 0 below all roots: Newton goes up
-                y1, y2, y3 = b + dlt, b + 2.0 * dlt, b + mult * dlt
-                y4 = y1 + 3.0 * _SV_EPS * y1
-            x[k] = y1
-            x[k + 1] = y2
-            x[k + 2] = y3
-            x[k + 3] = y4 if dlt < 1e-12 * b else 0.5 * (lo + hi)
-            for j in range(3):
+            if hi - lo <= 20.0 * _SV_EPS * hi:  # the last sweep: 5 equal parts
+                for j in range(4):
+                    x[k + j] = lo + (hi - lo) * (0.2 * (j + 1))
+                continue
+            b, sg = (hi, -1.0) if side == 0 else (lo, 1.0)  # lanes go away from b
+            mar = 1.5 * _SV_EPS * b
+            me = min(max(ag * ag / hb, 1.0), n)  # multiplicity seen from b
+            d1 = _sv_laguerre(n, 1.0, ag, hb)
+            dm = _sv_laguerre(n, me, ag, hb)
+            z = min(dm, hi - lo)  # the root is at most this far from b (estimate)
+            phi = phi_max if side == 0 else phi_min
+            x[k] = b + sg * (d1 - mar)
+            x[k + 1] = b + sg * (z - phi * (z - d1))
+            x[k + 2] = b + sg * (z - phi * phi * phi * (z - d1) - mar)
+            x[k + 3] = b + sg * ((d1 if me < 1.5 else dm) + mar)
+            # outside the bracket: bisection points of [lo, hi] (or of its part on the
+            # root's side of b -+ d1)
+            a0, a1 = lo, hi
+            if lo < x[k] < hi:
+                if side == 0:
+                    a1 = x[k]
+                else:
+                    a0 = x[k]
+            frac = 0.5
+            for j in range(4):
                 if not lo < x[k + j] < hi:
-                    x[k + j] = lo + (hi - lo) * (0.25 * (j + 1))
-        _sv_counts_newton(q, ee, N, x, c, g)
+                    x[k + j] = a0 + (a1 - a0) * frac
+                    frac = 0.25 if frac == 0.5 else 0.75
+        if done_a or done_b:  # one target left: its 4 lanes only
+            hs = _sv_counts_newton4(q, ee, N, x, c, g, 4 if done_a else 0)
+        else:
+            hs = _sv_counts_newton(q, ee, N, x, c, g)
         for side in range(2):
+            if done_a if side == 0 else done_b:
+                continue
             t = tmax if side == 0 else 0.0
             lo, hi = br[side], br[2 + side]
             k = 4 * side
+            # adapt phi: lanes 1 and 2 both beyond the root: the estimate z overshoots
+            # (offsets towards d1); lane 2 short of it and lane 3 beyond: z is accurate to
+            # phi^3 w (offsets squared)
+            phi = phi_max if side == 0 else phi_min
+            beyond1 = c[k + 1] <= t if side == 0 else c[k + 1] > t
+            beyond2 = c[k + 2] <= t if side == 0 else c[k + 2] > t
+            beyond3 = c[k + 3] <= t if side == 0 else c[k + 3] > t
+            if beyond1 and beyond2:
+                phi = min(math.sqrt(phi), 0.5)
+            elif beyond3 and not beyond2:
+                phi = max(phi * phi, 1e-5)
+            if side == 0:
+                phi_max = phi
+            else:
+                phi_min = phi
             for j in range(4):
                 xs = x[k + j]
                 if c[k + j] <= t:
                     if xs >= lo:
                         lo = xs
                         if side == 1 and c[k + j] == 0.0:
-                            gb_min = g[k + j]
-                        elif side == 0:
-                            nlo_max = c[k + j]
+                            gb_min, hb_min = g[k + j], hs[k + j]
                 else:
                     if xs <= hi:
                         hi = xs
                         if side == 0 and c[k + j] >= N:
-                            gb_max = g[k + j]
-                        elif side == 1:
-                            nhi_min = c[k + j]
+                            gb_max, hb_max = g[k + j], hs[k + j]
             br[side], br[2 + side] = lo, hi
 
 
@@ -2779,7 +2860,7 @@ def sv_extremes(A, work):
 
     Householder bidiagonalisation (backward stable, as LAPACK's), then the extremes of the
     bidiagonal B to full relative precision (brackets of relative width <= 4 eps in
-    sigma^2) by _sv_extreme_pair (Newton steps checked by Sturm counts, and bisection),
+    sigma^2) by _sv_extreme_pair (Laguerre steps checked by Sturm counts, and bisection),
     from the brackets: the largest in [max row/column norm, Gershgorin bound of B^T B], the
     smallest from 1/||B^-1||_inf and 1/||B^-1||_1 (exact recurrences): sqrt(lam mu) <=
     sigma_min <= sqrt(N) min(lam, mu). About 24 us for 42 x 42 (LAPACK's gesdd: ~60 us).

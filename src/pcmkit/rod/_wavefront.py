@@ -102,7 +102,7 @@ def point_measures(
     nodes, p_plat, R_plat, inputs, tips,
     kind, rod_input, origin, direction, normal, arm, rod_length, base_q, nsteps, prm, Bm, nz,
     z_off, joint, reduced, attach, attach_R, force, moment, Ls,
-    units, icol, u_fk, u_pose, k_principal, outer_radius, section, stresses,
+    units, icol, u_fk, u_pose, k_principal, outer_radius, section, stresses, jt_from_tangent,
     R_out, q, joint_tilt, J, Phi, LU_fk, piv_fk, P, Tinv, Kst, dq, dpar, Js, Ai, piv_ik,
     T, svT, max_strain, max_stress, Y, strain, curvature, stress, dpos, dlength, res, defects,
     tips2, work, ds, rhs, scalars,
@@ -112,14 +112,15 @@ def point_measures(
     In order: the solution summary (orthonormalised rotation into ``R_out`` and written back
     to ``R_plat``, quaternion, joint tilts, parasitic angle and tilt), the exact Jacobian
     (robot_linearize, MODE_FRESH, at the state with the orthonormalised rotation, as
-    ``pcmkit.analysis.jacobian._linearize``), ``sensitivity_solve`` (LU of the scaled FK
-    Jacobian, J_T = P[:3, :n] ...), the scaled Jacobian Js, the extreme singular values of
-    the FK and IK solver Jacobians and the singular values of J_T (``sv_extremes``,
-    ``sv_all``), the LU of the IK solver Jacobian (Ai, piv_ik), the
-    determinant signs, the tangent T = d(full step)/d(position) (-A^-1 dg/dp, SI, the
-    position rows the identity), and the largest strain (and, if ``stresses``, stress) of
-    every rod from the rod states. Returns a PM_* status; the scalars are written in the
-    SC_* order.
+    ``pcmkit.analysis.jacobian._linearize``), the scaled Jacobian Js, the extreme singular
+    values of the FK and IK solver Jacobians (``sv_extremes``), the LU of the IK solver
+    Jacobian (Ai, piv_ik) and its determinant sign, the tangent T = d(full step)/d(position)
+    (-A^-1 dg/dp, SI, the position rows the identity), J_T and its singular values
+    (``sv_all``; with ``jt_from_tangent``, for 3 inputs and 3 principal coordinates, J_T is
+    the inverse of T's input rows, the other parametrisation of the same manifold, without
+    an FK solve; otherwise from ``sensitivity_solve``, which also gives the FK determinant
+    sign), and the largest strain (and, if ``stresses``, stress) of every rod from the rod
+    states. Returns a PM_* status; the scalars are written in the SC_* order.
     """
     N = nodes.shape[0]
     S = nodes.shape[1]
@@ -149,13 +150,6 @@ def point_measures(
     K.robot_linearize(nodes2, seg, dseg, nsteps, nsteps, prm, rod_input, dpos, Bm, nz, z_off,
                       joint, reduced, attach, attach_R, p_plat, R_plat, force, moment, Ls, n,
                       K.MODE_FRESH, res, defects, J, Phi, tips2)
-    st = K.sensitivity_solve(J, u_fk, u_pose, Ls, k_principal, q, LU_fk, piv_fk, P, Tinv, Kst,
-                             dq, dpar)
-    if st == 1:
-        return PM_FK_SINGULAR
-    if st == 2:
-        return PM_TP_SINGULAR
-    fk_sign = _lu_sign(LU_fk, piv_fk)
     for a in range(nr):
         for b in range(nr + n):
             Js[a, b] = J[a, b] * units[b]
@@ -168,11 +162,32 @@ def point_measures(
     smax, smin = K.sv_extremes(Ai, work)
     scalars[SC_IK_MIN] = smin
     scalars[SC_IK_COND] = smax / smin if smin > 0 else np.inf
-    K.sv_all(P[:3, :n], work, svT)
+    regular = K.lu_factor(Ai, piv_ik)  # in place: Ai becomes the LU
+    if regular:
+        T[:, :] = 0.0
+        for a in range(3):
+            for b in range(nr):
+                rhs[b] = -J[b, Nz + a]
+            K.lu_solve(Ai, piv_ik, rhs, ds)
+            for b in range(nc):
+                T[icol[b], a] = ds[b] * units[icol[b]]
+            T[Nz + a, a] = 1.0
+    # J_T: with as many inputs as principal coordinates (3), the inverse of the tangent's
+    # input rows d(inputs)/d(position) (the same manifold); else from the FK solve
+    JT = P[:3, :n]
+    if not (jt_from_tangent and regular and K._small_inverse(T[nr:nr + n, :], JT)):
+        st = K.sensitivity_solve(J, u_fk, u_pose, Ls, k_principal, q, LU_fk, piv_fk, P, Tinv,
+                                 Kst, dq, dpar)
+        if st == 1:
+            return PM_FK_SINGULAR
+        if st == 2:
+            return PM_TP_SINGULAR
+        scalars[SC_FK_SIGN] = _lu_sign(LU_fk, piv_fk)
+    else:
+        scalars[SC_FK_SIGN] = 0.0  # not computed
+    K.sv_all(JT, work, svT)
     lo = svT[svT.shape[0] - 1]
     scalars[SC_JT_COND] = svT[0] / lo if lo > 0 else np.inf
-    scalars[SC_FK_SIGN] = fk_sign
-    regular = K.lu_factor(Ai, piv_ik)  # in place: Ai becomes the LU
     # rod strains (and stresses) from the states, as pcmkit.analysis.workspace._max_strain
     K.rod_shapes(nodes, seg, nsteps, prm, outer_radius, Y, strain, curvature)
     _nanmax_rows(strain, max_strain)
@@ -182,12 +197,4 @@ def point_measures(
     if not regular:
         return PM_IK_SINGULAR
     scalars[SC_IK_SIGN] = _lu_sign(Ai, piv_ik)
-    T[:, :] = 0.0
-    for a in range(3):
-        for b in range(nr):
-            rhs[b] = -J[b, Nz + a]
-        K.lu_solve(Ai, piv_ik, rhs, ds)
-        for b in range(nc):
-            T[icol[b], a] = ds[b] * units[icol[b]]
-        T[Nz + a, a] = 1.0
     return PM_OK
