@@ -389,12 +389,13 @@ def _stop_reason(values: dict, parent: _Point | None, opts: WavefrontOptions,
     """The stop reason of a converged point from its values and its parent's (the checks
     after convergence, in their order; ``limits_reason`` is called last)."""
     pv = parent.values if parent is not None else None
+    # J_T's smallest singular value, kept with the values (each parent has up to 4 children)
+    sv_min = values["_sv_min"] = _nanmin(values["JT_singular_values"])
     if pv is not None and values["ik_det_sign"] != pv["ik_det_sign"]:
         return "singular_det"
     if not values["ik_condition_number"] <= opts.max_condition:
         return "singular_condition"
-    if pv is not None and (_nanmin(values["JT_singular_values"]) < opts.jt_drop_ratio
-                           * _nanmin(pv["JT_singular_values"])):
+    if pv is not None and sv_min < opts.jt_drop_ratio * pv["_sv_min"]:
         return "singular_jt"
     return limits_reason() or "reachable"
 
@@ -525,22 +526,38 @@ class _Compiled:
         self.force = np.asarray(load.force, dtype=float) + lay.gravity_force
         self.moment = np.asarray(load.moment, dtype=float)
         self.opts = opts
-        self.newton_opts = (lay.Ls, DEFAULT_TOL, DEFAULT_STEP_TOL, int(opts.max_iterations),
-                            int(opts.max_jacobians), int(opts.stall_limit), STALL_RATIO,
-                            CHORD_CONTRACTION, MAX_ROTATION_STEP)
         self.stresses = "strain_limit" in opts.limits
         self.jt_from_tangent = c.n_principal == 3 and n == 3
         kp = S * lay.n_steps + 1
         e = np.empty
         self.zero_defects = np.zeros((N, max(S - 1, 0), 12))
         self.full, self.dbase, self.dlen = e(nr + n), e((N, 3)), e(N)
-        self.scratch = dict(
-            J=e((nr, nr + n)), LU_fk=e((nr, nr)), piv_fk=np.zeros(nr, dtype=np.int64),
-            P=e((6, n + 6)), Tinv=e((n, c.n_principal)), Kst=e((6, 6)), dq=e((4, n)),
-            dpar=e((3, 3)), Js=e((nr, nr + n)), Y=e((N, kp, 13)), strain=e((N, kp)),
-            curvature=e((N, kp, 3)), stress=e((N, kp)), res=e(nr),
-            defects=e((N, max(S - 1, 0), 12)), tips2=e((N, 13)),
-            work=e(K.sv_work_size(nr, nr)), ds=e(nc), rhs=e(nr), scalars=e(W.N_SCALARS))
+        self.Js, self.scalars = e((nr, nr + n)), e(W.N_SCALARS)
+        # the kernels' constant and scratch arguments, in their order (one tuple each: the
+        # per-point Python is mostly argument passing)
+        self.ps_const = (lay.rod_input, lay.Bm, lay.nz, lay.z_off, lay.Ls, self.zero_defects)
+        self.ps_scratch = (self.full, self.dbase, self.dlen)
+        self.ns_const = (
+            1, self.cols, self.units_ik, lay.kind, lay.rod_input, lay.origin, lay.direction,
+            lay.normal, lay.arm, lay.rod_length, lay.base_q, lay.n_steps, lay.jac_steps,
+            lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach,
+            lay.attach_R, self.force, self.moment, lay.Ls, DEFAULT_TOL, DEFAULT_STEP_TOL,
+            int(opts.max_iterations), int(opts.max_jacobians), int(opts.stall_limit),
+            STALL_RATIO, CHORD_CONTRACTION, MAX_ROTATION_STEP)
+        self.pm_const = (
+            lay.kind, lay.rod_input, lay.origin, lay.direction, lay.normal, lay.arm,
+            lay.rod_length, lay.base_q, lay.n_steps, lay.prm, lay.Bm, lay.nz, lay.z_off,
+            lay.joint, lay.reduced, lay.attach, lay.attach_R, self.force, self.moment, lay.Ls,
+            self.units, c.icol, c.u_fk, c.u_pose, c.n_principal, lay.outer_radius,
+            lay.section, self.stresses, self.jt_from_tangent)
+        self.pm_scratch = (
+            e((nr, nr + n)), e((nr, nr)), np.zeros(nr, dtype=np.int64), e((6, n + 6)),
+            e((n, c.n_principal)), e((6, 6)), e((4, n)), e((3, 3)), self.Js, e((N, kp, 13)),
+            e((N, kp)), e((N, kp, 3)), e((N, kp)), e(nr), e((N, max(S - 1, 0), 12)),
+            e((N, 13)), e(K.sv_work_size(nr, nr)), e(nc), e(nr), self.scalars)
+        self.icol = c.icol
+        self.nan_stress = np.full(N, np.nan)
+        self.converged = K.ST_CONVERGED
 
     def visit(self, parent: _Handover, parent_point: _Point, position: NDArray, d: NDArray
               ) -> tuple[str, int, int, int, dict | None, _Handover | None, float]:
@@ -548,54 +565,39 @@ class _Compiled:
         ``visit`` with ``_predicted`` and ``_assess``, in two compiled calls): (stop reason,
         solver status, Newton iterations, fresh Jacobians, stored values or None, handover
         for the neighbours or None, seconds in the Newton solve)."""
-        K, W, lay = self.K, self.W, self.lay
+        W = self.W
         N, S, nr, n, nc = self.shape
-        nodes, R, inputs = np.empty((N, S, 13)), np.empty((3, 3)), np.empty(n)
-        W.predict_start(parent.nodes, parent.R, parent.inputs, parent.tangent, d,
-                        parent.lin.Phi, parent.dpos, parent.dlength, lay.rod_input, lay.Bm,
-                        lay.nz, lay.z_off, lay.Ls, self.zero_defects, nodes, R, inputs,
-                        self.full, self.dbase, self.dlen)
-        Phi, LU, piv = parent.lin.Phi.copy(), parent.lin.lu[0].copy(), parent.lin.lu[1].copy()
+        empty = np.empty
+        nodes, R, inputs = empty((N, S, 13)), empty((3, 3)), empty(n)
+        lin = parent.lin
+        W.predict_start(parent.nodes, parent.R, parent.inputs, parent.tangent, d, lin.Phi,
+                        parent.dpos, parent.dlength, *self.ps_const, nodes, R, inputs,
+                        *self.ps_scratch)
+        Phi, LU, piv = lin.Phi.copy(), lin.lu[0].copy(), lin.lu[1].copy()
         position = np.array(position, dtype=float)
-        valid = np.ones(1, dtype=np.int64)
-        info = np.zeros(4)
-        tips = np.zeros((N, 13))
-        Ls, tol, step_tol, max_it, max_jac, stall, stall_ratio, contraction, max_rot = \
-            self.newton_opts
+        valid = np.array([1], dtype=np.int64)
+        info = empty(4)
+        tips = empty((N, 13))  # written on convergence
         t0 = time.perf_counter()
-        K.newton_solve(
-            nodes, position, R, inputs, 1, self.cols, self.units_ik, lay.kind, lay.rod_input,
-            lay.origin, lay.direction, lay.normal, lay.arm, lay.rod_length, lay.base_q,
-            lay.n_steps, lay.jac_steps, lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint,
-            lay.reduced, lay.attach, lay.attach_R, self.force, self.moment, Ls, tol, step_tol,
-            max_it, max_jac, stall, stall_ratio, contraction, max_rot, Phi, LU, piv, valid,
-            info, tips)
+        self.K.newton_solve(nodes, position, R, inputs, *self.ns_const, Phi, LU, piv, valid,
+                            info, tips)
         t_solve = time.perf_counter() - t0
         code, its, njev = int(info[0]), int(info[1]), int(info[2])
-        if code != K.ST_CONVERGED:
+        if code != self.converged:
             # what robot.inverse reports: the warm Newton solve failed, no continuation
             return "not_converged", _STATUS["continuation_failed"], its, njev, None, None, t_solve
-        c, w = self.c, self.scratch
-        Phi_new, Ai, piv_ik = np.empty_like(Phi), np.empty((nr, nc)), np.zeros(nc, np.int64)
-        T = np.empty((nr + n, 3))
-        dpos, dlength = np.empty((N, 3)), np.empty(N)
-        R_out, q, jt = np.empty((3, 3)), np.empty(4), np.empty(N)
-        svT, max_strain, max_stress = np.empty(min(3, n)), np.empty(N), np.full(N, np.nan)
-        status = W.point_measures(
-            nodes, position, R, inputs, tips, lay.kind, lay.rod_input, lay.origin,
-            lay.direction, lay.normal, lay.arm, lay.rod_length, lay.base_q, lay.n_steps,
-            lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach,
-            lay.attach_R, self.force, self.moment, Ls, self.units, c.icol, c.u_fk, c.u_pose,
-            c.n_principal, lay.outer_radius, lay.section, self.stresses, self.jt_from_tangent,
-            R_out, q, jt, w["J"],
-            Phi_new, w["LU_fk"], w["piv_fk"], w["P"], w["Tinv"], w["Kst"], w["dq"], w["dpar"],
-            w["Js"], Ai, piv_ik, T, svT, max_strain, max_stress, w["Y"], w["strain"],
-            w["curvature"], w["stress"], dpos, dlength, w["res"], w["defects"], w["tips2"],
-            w["work"], w["ds"], w["rhs"], w["scalars"])
+        Phi_new, Ai, piv_ik = empty(Phi.shape), empty((nr, nc)), np.zeros(nc, np.int64)
+        T, dpos, dlength = empty((nr + n, 3)), empty((N, 3)), empty(N)
+        R_out, q, jt = empty((3, 3)), empty(4), empty(N)
+        svT, max_strain = empty(min(3, n)), empty(N)
+        max_stress = self.nan_stress.copy()
+        status = W.point_measures(nodes, position, R, inputs, tips, *self.pm_const, R_out, q,
+                                  jt, Phi_new, Ai, piv_ik, T, svT, max_strain, max_stress,
+                                  dpos, dlength, *self.pm_scratch)
         ok = _STATUS["converged"]
         if status in (W.PM_FK_SINGULAR, W.PM_TP_SINGULAR, W.PM_BAD_LENGTH):
             return "singular_condition", ok, its, njev, None, None, t_solve
-        sc = w["scalars"].tolist()
+        sc = self.scalars.tolist()
         if svT.shape != (3,):
             svT = np.concatenate([svT, np.full(3 - len(svT), np.nan)])
         values = {
@@ -608,12 +610,14 @@ class _Compiled:
         if status == W.PM_IK_SINGULAR:
             # the reference path takes the sign from slogdet; the condition number is then
             # beyond 1e14 (> max_condition's range of use), so the point stops here
-            sign = int(np.linalg.slogdet(w["Js"][:, c.icol])[0])
+            sign = int(np.linalg.slogdet(self.Js[:, self.icol])[0])
             if sign == 0:
                 return "singular_condition", ok, its, njev, None, None, t_solve
             values["ik_det_sign"] = sign
             return "singular_condition", ok, its, njev, values, None, t_solve
         values["ik_det_sign"] = int(sc[W.SC_IK_SIGN])
+
+        lay = self.lay
 
         def within_material() -> bool:
             with np.errstate(invalid="ignore"):

@@ -103,8 +103,8 @@ def point_measures(
     kind, rod_input, origin, direction, normal, arm, rod_length, base_q, nsteps, prm, Bm, nz,
     z_off, joint, reduced, attach, attach_R, force, moment, Ls,
     units, icol, u_fk, u_pose, k_principal, outer_radius, section, stresses, jt_from_tangent,
-    R_out, q, joint_tilt, J, Phi, LU_fk, piv_fk, P, Tinv, Kst, dq, dpar, Js, Ai, piv_ik,
-    T, svT, max_strain, max_stress, Y, strain, curvature, stress, dpos, dlength, res, defects,
+    R_out, q, joint_tilt, Phi, Ai, piv_ik, T, svT, max_strain, max_stress, dpos, dlength,
+    J, LU_fk, piv_fk, P, Tinv, Kst, dq, dpar, Js, Y, strain, curvature, stress, res, defects,
     tips2, work, ds, rhs, scalars,
 ):
     """Everything the wavefront keeps of a converged IK point, in one call.
@@ -120,7 +120,9 @@ def point_measures(
     the inverse of T's input rows, the other parametrisation of the same manifold, without
     an FK solve; otherwise from ``sensitivity_solve``, which also gives the FK determinant
     sign), and the largest strain (and, if ``stresses``, stress) of every rod from the rod
-    states. Returns a PM_* status; the scalars are written in the SC_* order.
+    states. Returns a PM_* status; the scalars are written in the SC_* order. Arguments:
+    the state and the rod tips, the layout and constants, the outputs kept by the caller
+    (R_out ... dlength), then scratch (J ... scalars; the scalars are read after the call).
     """
     N = nodes.shape[0]
     S = nodes.shape[1]
