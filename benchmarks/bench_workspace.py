@@ -1,10 +1,11 @@
 """Benchmark of the workspace wavefront (issue 5's performance target).
 
 Runs the full workspace of a design under no load on a 10 mm grid over its whole reachable
-height (found by solving along the axis), in worker processes, and prints the IK points per
-second, the per-point split (IK solve / singularity measures and checks), the fresh Jacobian
-evaluations and mean Newton iterations per point, the share of the time spent on points
-that fail, and the wall time. The target was >= 5000 points/s and <= 60 s wall on 2 cores.
+height (found by solving along the axis), in parallel lanes (this process and jobs - 1
+worker processes), and prints the IK points per second, the per-point split (IK solve /
+singularity measures and checks), the fresh Jacobian evaluations and mean Newton
+iterations per point, the share of the time spent on points that fail, and the wall time.
+The target was >= 5000 points/s and <= 60 s wall on 2 cores.
 
 Before that it compares, in this process and on the 3 planes about the home height, the
 per-point path with the reference path it replaced (``sensitivities()`` per point, warm
@@ -118,7 +119,8 @@ def main() -> None:
     parser.add_argument("--step", type=float, default=0.01, help="grid spacing, m (0.01)")
     parser.add_argument("--limits", default="actuator_range",
                         help="comma list, 'all' or 'none' (default actuator_range, as the paper)")
-    parser.add_argument("--jobs", type=int, default=None, help="worker processes (all cores)")
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="lanes: this process + jobs - 1 workers (all cores)")
     parser.add_argument("--max-iterations", type=int, default=12)
     parser.add_argument("--max-jacobians", type=int, default=8,
                         help="fresh Jacobians per warm-started point (8, the default of the API)")
@@ -159,7 +161,7 @@ def main() -> None:
     reach = int(ds["reachable"].sum())
     n = stats["points"]
     print(f"design {robot.name}, no load, grid {args.step * 1e3:g} mm, limits "
-          f"{','.join(limits) or 'none'}, {jobs} worker processes")
+          f"{','.join(limits) or 'none'}, {jobs} lanes (this process + {jobs - 1} workers)")
     print(f"planes: {len(z)} (z = {z[0]:.3f} .. {z[-1]:.3f} m; axis search {t_axis:.1f} s)")
     print(f"IK points solved: {n} ({reach} reachable, {stats['failed']} did not converge)")
     print(f"wall time: {wall:.1f} s  ->  {n / wall:.0f} points/s "
