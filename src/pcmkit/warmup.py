@@ -49,6 +49,12 @@ def warmup(verbose: bool = False) -> float:
     for M in (np.eye(3), np.eye(3, 4)[:, :3]):  # the SVD kernels on C-ordered, strided input
         K.sv_extremes(M, work)
         K.sv_all(M, work, np.empty(3))
+    # the workspace's compiled per-point path (pcmkit.rod._wavefront), strain limit included
+    from .analysis.workspace import LoadCase, WavefrontOptions, solve_plane
+
+    keops = load_design("keops-delta")
+    solve_plane(keops, float(keops.home_solution().position[2]), LoadCase("no_load"),
+                WavefrontOptions(0.02, max_radius=0.03))
     for model in ("kirchhoff", "cosserat"):
         solve_rod(0.5, radius=1e-3, youngs_modulus=58e9, tip_force=np.array([0.1, 0.0, 0.0]),
                   model=model, steps=10)

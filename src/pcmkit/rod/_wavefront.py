@@ -136,22 +136,15 @@ def point_measures(
     scalars[SC_TILT] = tilt
     pos = np.empty((N, 3))
     length = np.empty(N)
-    K.base_frames(inputs, kind, rod_input, origin, direction, normal, arm, rod_length, pos,
-                  dpos, length, dlength)
-    for i in range(N):
-        if not length[i] > 0.0:
-            return PM_BAD_LENGTH
-    nodes2 = nodes.copy()
-    for i in range(N):
-        for a in range(3):
-            nodes2[i, 0, a] = pos[i, a]
-        for a in range(4):
-            nodes2[i, 0, 3 + a] = base_q[i, a]
+    # the exact evaluation (base frames set from the inputs: the values the solver's own
+    # evaluations left in the converged nodes)
+    ok, _ = K._eval_into(nodes, inputs, p_plat, R_plat, K.MODE_FRESH, kind, rod_input, origin,
+                         direction, normal, arm, rod_length, base_q, nsteps, nsteps, prm, Bm,
+                         nz, z_off, joint, reduced, attach, attach_R, force, moment, Ls, n, S,
+                         res, defects, J, Phi, tips2, pos, dpos, length, dlength, np.empty(2))
+    if not ok:
+        return PM_BAD_LENGTH
     seg = length / S
-    dseg = dlength / S
-    K.robot_linearize(nodes2, seg, dseg, nsteps, nsteps, prm, rod_input, dpos, Bm, nz, z_off,
-                      joint, reduced, attach, attach_R, p_plat, R_plat, force, moment, Ls, n,
-                      K.MODE_FRESH, res, defects, J, Phi, tips2)
     for a in range(nr):
         for b in range(nr + n):
             Js[a, b] = J[a, b] * units[b]
