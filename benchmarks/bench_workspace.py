@@ -135,11 +135,13 @@ def main() -> None:
     limits = (LIMITS if args.limits == "all" else () if args.limits == "none"
               else tuple(args.limits.split(",")))
     robot = pcmkit.load_design(args.design)
-    robot.forward(robot.home_inputs)  # load the compiled kernels before timing
     import xarray  # noqa: F401  # imported once per process (~0.3 s), as the kernels load
     opts = WavefrontOptions(args.step, limits=limits, max_iterations=args.max_iterations,
                             max_jacobians=args.max_jacobians, stall_limit=args.stall_limit)
     z0 = float(robot.home_solution().position[2])
+    # load the compiled kernels (solver, wavefront: ~0.2 s from numba's cache) before timing;
+    # the forked workers inherit them
+    W.solve_plane(robot, z0, LoadCase("no_load"), replace(opts, step=0.04, max_radius=0.05))
     if not args.no_compare:
         zs = z0 + np.array([-1, 0, 1]) * args.step
         for ref in (True, False):  # warm-up of both paths (first calls, caches), not counted

@@ -25,27 +25,68 @@ def _plane(robot, z, load, opts, compiled, monkeypatch):
     return solve_plane(robot, z, load, opts)
 
 
-@pytest.mark.parametrize("design,force,z,limits", [
-    ("keops-delta", (0.0, 0.0, 0.0), 0.46, ("actuator_range",)),
-    ("keops-delta", (0.0, 0.0, 50.0), 0.44, ("actuator_range",)),
-    ("rotational-delta", (0.0, 0.0, 10.0), 0.70, ("actuator_range", "strain_limit")),
-    ("stewart-gough", (0.0, 0.0, 0.0), None, LIMITS),
-])
-def test_compiled_path_is_the_reference_path(design, force, z, limits, monkeypatch):
-    robot = pcmkit.load_design(design)
-    if z is None:
-        z = float(robot.home_solution().position[2])
-    load = LoadCase.from_wrench(force)
-    opts = WavefrontOptions(0.02, limits=limits, max_radius=0.1)
-    ref = _plane(robot, z, load, opts, False, monkeypatch)
-    got = _plane(robot, z, load, opts, True, monkeypatch)
-    assert (got["stop_reason"] == 0).sum() >= 10
+def _assert_same_plane(got, ref):
+    assert set(got) == set(ref)
     for name in EXACT:
         np.testing.assert_array_equal(got[name], ref[name], err_msg=name)
     for name in ("inputs", "quaternion", "parasitic_angle", "tilt", "max_strain", "joint_tilt",
                  *LOOSE):
         rtol = 1e-6 if name in LOOSE else 1e-9
         np.testing.assert_allclose(got[name], ref[name], rtol=rtol, atol=1e-13, err_msg=name)
+    for name in got:
+        assert got[name].dtype == ref[name].dtype, name
+
+
+@pytest.mark.parametrize("design,force,z,limits,step", [
+    ("keops-delta", (0.0, 0.0, 0.0), 0.46, ("actuator_range",), 0.02),
+    # 10 mm: a front of more than the compiled plane's 16 initial hand-over slots
+    ("keops-delta", (0.0, 0.0, 0.0), 0.40, ("actuator_range",), 0.01),
+    ("keops-delta", (0.0, 0.0, 50.0), 0.44, ("actuator_range",), 0.02),
+    ("rotational-delta", (0.0, 0.0, 10.0), 0.70, ("actuator_range", "strain_limit"), 0.02),
+    ("stewart-gough", (0.0, 0.0, 0.0), None, LIMITS, 0.02),
+])
+def test_compiled_path_is_the_reference_path(design, force, z, limits, step, monkeypatch):
+    robot = pcmkit.load_design(design)
+    if z is None:
+        z = float(robot.home_solution().position[2])
+    load = LoadCase.from_wrench(force)
+    opts = WavefrontOptions(step, limits=limits, max_radius=0.1)
+    ref = _plane(robot, z, load, opts, False, monkeypatch)
+    got = _plane(robot, z, load, opts, True, monkeypatch)
+    assert (got["stop_reason"] == 0).sum() >= 10
+    _assert_same_plane(got, ref)
+    if step == 0.01:
+        # the largest front (points accepted, their neighbours pending) exceeded 16
+        assert (got["stop_reason"] == 0).sum() > 200
+    # the per-point times: measured on every solved point, none on the grid limit
+    solved = got["solver_status"] >= 0
+    assert np.all(got["seconds"][solved] > 0)
+    assert np.all(got["solve_seconds"][solved] > 0)
+    assert np.all(got["seconds"] >= got["solve_seconds"])
+    assert np.all(got["seconds"][~solved] == 0)
+
+
+def test_failed_centre_seed_is_reached_by_the_wavefront(monkeypatch):
+    """A centre whose cold solve fails is kept aside; the wavefront from the next seed
+    solves it warm (once), on both paths alike."""
+    robot = pcmkit.load_design("keops-delta")
+    cold = W._cold_solve
+
+    def failing_centre(robot, position, load, orientation):
+        if position[0] == 0 and position[1] == 0:
+            return robot.inverse([0.0, 0.0, 5.0], enforce_limits=False)  # out of reach
+        return cold(robot, position, load, orientation)
+
+    monkeypatch.setattr(W, "_cold_solve", failing_centre)
+    opts = WavefrontOptions(0.02, limits=("actuator_range",), max_radius=0.08,
+                            seed_search=0.04)
+    ref = _plane(robot, 0.46, LoadCase("no_load"), opts, False, monkeypatch)
+    got = _plane(robot, 0.46, LoadCase("no_load"), opts, True, monkeypatch)
+    _assert_same_plane(got, ref)
+    assert (got["i"][0], got["j"][0]) == (1, 0)  # the seed: the first point of the ray
+    centre = np.flatnonzero((got["i"] == 0) & (got["j"] == 0))
+    assert len(centre) == 1 and got["stop_reason"][centre[0]] == 0
+    assert (got["parent_di"][centre[0]], got["parent_dj"][centre[0]]) != (0, 0)
 
 
 def test_compiled_path_is_used(monkeypatch):

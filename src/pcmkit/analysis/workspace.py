@@ -60,7 +60,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..solution import Solution, SolverState
-from ..solve import NO_HISTORY, _apply, _column_units, _columns, _Linearization
+from ..solve import NO_HISTORY, _apply, _column_units, _columns
 from . import jacobian as _jac
 from .jacobian import sensitivities, singularity_and_linearization
 
@@ -497,8 +497,8 @@ _COMPILED = True
 
 
 class _Compiled:
-    """Constants and scratch buffers of the compiled per-point path for one robot and load
-    (see :mod:`pcmkit.rod._wavefront`); :meth:`visit` solves one point."""
+    """Constants and scratch buffers of the compiled wavefront for one robot and load (see
+    :mod:`pcmkit.rod._wavefront`); :meth:`plane` solves a plane after its seed."""
 
     def __init__(self, robot, load: LoadCase, opts: WavefrontOptions) -> None:
         from ..rod import _kernels as K
@@ -519,7 +519,6 @@ class _Compiled:
         N, S, n = lay.n_rods, lay.n_segments, robot.n_inputs
         nr = c.nr
         nc = len(c.icol)
-        self.shape = (N, S, nr, n, nc)
         self.cols = _columns(robot, "inverse")
         self.units_ik = _column_units_of_kind(robot, "inverse")
         self.units = _column_units(robot)
@@ -556,81 +555,62 @@ class _Compiled:
             e((N, kp)), e((N, kp, 3)), e((N, kp)), e(nr), e((N, max(S - 1, 0), 12)),
             e((N, 13)), e(K.sv_work_size(nr, nr)), e(nc), e(nr), self.scalars)
         self.icol = c.icol
-        self.nan_stress = np.full(N, np.nan)
-        self.converged = K.ST_CONVERGED
+        self.codes = np.array([_CODE[r] for r in (
+            "reachable", "not_converged", "singular_det", "singular_condition",
+            "singular_jt", "actuator_range", "joint_tilt", "strain_limit", "grid_limit")]
+            + [_STATUS["converged"], _STATUS["continuation_failed"]], dtype=np.int64)
+        assert len(self.codes) == W.N_CODES
+        self.checks = np.array([name in opts.limits for name in LIMITS], dtype=np.int64)
+        bounds = np.array(_input_bounds(robot), dtype=float).reshape(n, 2)
+        self.input_lo, self.input_hi = bounds[:, 0].copy(), bounds[:, 1].copy()
+        self.tilt_limit = np.array([np.inf if rod.tilt_limit is None else rod.tilt_limit
+                                    for rod in robot.design.rods], dtype=float)
 
-    def visit(self, parent: _Handover, parent_point: _Point, position: NDArray, d: NDArray
-              ) -> tuple[str, int, int, int, dict | None, _Handover | None, float]:
-        """Solve the point at ``position`` = the parent's + ``d`` (the reference path's
-        ``visit`` with ``_predicted`` and ``_assess``, in two compiled calls): (stop reason,
-        solver status, Newton iterations, fresh Jacobians, stored values or None, handover
-        for the neighbours or None, seconds in the Newton solve)."""
+    def plane(self, seed: _Point, hand: _Handover, z: float, r2: float
+              ) -> tuple[dict[str, NDArray], Callable[[int, int], bool]]:
+        """The wavefront of the plane at height ``z`` from its accepted ``seed`` (with its
+        hand-over) in one compiled call (:func:`pcmkit.rod._wavefront.plane_wavefront`):
+        the rows :func:`solve_plane` returns, the seed's first, and whether a grid point
+        was visited."""
         W = self.W
-        N, S, nr, n, nc = self.shape
-        empty = np.empty
-        nodes, R, inputs = empty((N, S, 13)), empty((3, 3)), empty(n)
-        lin = parent.lin
-        W.predict_start(parent.nodes, parent.R, parent.inputs, parent.tangent, d, lin.Phi,
-                        parent.dpos, parent.dlength, *self.ps_const, nodes, R, inputs,
-                        *self.ps_scratch)
-        Phi, LU, piv = lin.Phi.copy(), lin.lu[0].copy(), lin.lu[1].copy()
-        position = np.array(position, dtype=float)
-        valid = np.array([1], dtype=np.int64)
-        info = empty(4)
-        tips = empty((N, 13))  # written on convergence
-        t0 = time.perf_counter()
-        self.K.newton_solve(nodes, position, R, inputs, *self.ns_const, Phi, LU, piv, valid,
-                            info, tips)
-        t_solve = time.perf_counter() - t0
-        code, its, njev = int(info[0]), int(info[1]), int(info[2])
-        if code != self.converged:
-            # what robot.inverse reports: the warm Newton solve failed, no continuation
-            return "not_converged", _STATUS["continuation_failed"], its, njev, None, None, t_solve
-        Phi_new, Ai, piv_ik = empty(Phi.shape), empty((nr, nc)), np.zeros(nc, np.int64)
-        T, dpos, dlength = empty((nr + n, 3)), empty((N, 3)), empty(N)
-        R_out, q, jt = empty((3, 3)), empty(4), empty(N)
-        svT, max_strain = empty(min(3, n)), empty(N)
-        max_stress = self.nan_stress.copy()
-        status = W.point_measures(nodes, position, R, inputs, tips, *self.pm_const, R_out, q,
-                                  jt, Phi_new, Ai, piv_ik, T, svT, max_strain, max_stress,
-                                  dpos, dlength, *self.pm_scratch)
-        ok = _STATUS["converged"]
-        if status in (W.PM_FK_SINGULAR, W.PM_TP_SINGULAR, W.PM_BAD_LENGTH):
-            return "singular_condition", ok, its, njev, None, None, t_solve
-        sc = self.scalars.tolist()
-        if svT.shape != (3,):
-            svT = np.concatenate([svT, np.full(3 - len(svT), np.nan)])
-        values = {
-            "inputs": inputs, "quaternion": q, "parasitic_angle": sc[W.SC_PARASITIC],
-            "tilt": sc[W.SC_TILT], "JT_singular_values": svT,
-            "JT_condition_number": sc[W.SC_JT_COND], "ik_condition_number": sc[W.SC_IK_COND],
-            "ik_min_singular_value": sc[W.SC_IK_MIN], "fk_condition_number": sc[W.SC_FK_COND],
-            "ik_det_sign": 0, "max_strain": max_strain, "joint_tilt": jt,
-        }
-        if status == W.PM_IK_SINGULAR:
-            # the reference path takes the sign from slogdet; the condition number is then
-            # beyond 1e14 (> max_condition's range of use), so the point stops here
-            sign = int(np.linalg.slogdet(self.Js[:, self.icol])[0])
-            if sign == 0:
-                return "singular_condition", ok, its, njev, None, None, t_solve
-            values["ik_det_sign"] = sign
-            return "singular_condition", ok, its, njev, values, None, t_solve
-        values["ik_det_sign"] = int(sc[W.SC_IK_SIGN])
+        opts, lay, robot = self.opts, self.lay, self.robot
+        h = opts.step
+        G = int(math.sqrt(r2) / h) + 2
+        G = max(G, abs(seed.i) + 2, abs(seed.j) + 2)
+        M = (2 * G + 1) ** 2
+        out = {}
+        for k, v in _pack(robot, [seed]).items():  # row 0 the seed's, then "no value"
+            fill = -1 if k == "solver_status" else (
+                np.nan if v.dtype.kind == "f" and k not in ("seconds", "solve_seconds")
+                else 0)
+            out[k] = np.full((M, *v.shape[1:]), fill, dtype=v.dtype)
+            out[k][0] = v[0]
+        seen = np.full((2 * G + 1, 2 * G + 1), -1, dtype=np.int64)
+        seen[seed.i + G, seed.j + G] = 0
+        lin = hand.lin
+        count = W.plane_wavefront(
+            float(z), float(h), float(r2), G, seen, _CLOCK, self.codes, self.checks,
+            float(opts.max_condition), float(opts.jt_drop_ratio), self.input_lo,
+            self.input_hi, self.tilt_limit, lay.strain_limit, lay.stress_limit, self.icol,
+            hand.nodes, hand.R, hand.inputs, hand.tangent, hand.dpos, hand.dlength, lin.Phi,
+            lin.lu[0], lin.lu[1], self.ps_const, self.ps_scratch, self.ns_const, self.pm_const,
+            self.pm_scratch, *(out[k] for k in _ROW_FIELDS))
+        rows = {k: v[:count].copy() for k, v in out.items()}
 
-        lay = self.lay
+        def visited(i: int, j: int) -> bool:
+            return abs(i) <= G and abs(j) <= G and seen[i + G, j + G] >= 0
 
-        def within_material() -> bool:
-            with np.errstate(invalid="ignore"):
-                return not (np.any(max_strain > lay.strain_limit)
-                            or np.any(max_stress > lay.stress_limit))
+        return rows, visited
 
-        reason = _stop_reason(values, parent_point, self.opts, lambda: _limits_reason(
-            self.robot, inputs, jt, within_material, self.opts.limits))
-        if reason != "reachable":
-            return reason, ok, its, njev, values, None, t_solve
-        hand = _Handover(_Linearization("inverse", Phi_new, (Ai, piv_ik)), T, dpos, dlength,
-                         nodes, R, inputs)
-        return reason, ok, its, njev, values, hand, t_solve
+
+# plane_wavefront's output arguments, in order
+_ROW_FIELDS = (
+    "i", "j", "stop_reason", "solver_status", "iterations", "parent_di", "parent_dj",
+    "seconds", "solve_seconds", "jacobians", "inputs", "quaternion", "parasitic_angle", "tilt",
+    "JT_singular_values", "JT_condition_number", "ik_condition_number",
+    "ik_min_singular_value", "fk_condition_number", "ik_det_sign", "max_strain", "joint_tilt")
+# the clock of the compiled plane's per-point times (time.perf_counter's on Linux)
+_CLOCK = getattr(time, "CLOCK_MONOTONIC", None)
 
 
 def _with_linearization(sol, lin):
@@ -755,7 +735,7 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
     inverse = robot.inverse
     clock = time.perf_counter
     compiled = (_Compiled(robot, load, opts) if _COMPILED and _PREDICT and not _REFERENCE_PATH
-                and robot.backend == "numba" else None)
+                and robot.backend == "numba" and _CLOCK is not None else None)
     r2 = radius * radius * (1 + 1e-12)
 
     def visit(i: int, j: int, parent: _Point | None, guess, handover=None) -> bool:
@@ -767,18 +747,6 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
             seen[(i, j)] = pt
             return False
         t0 = clock()
-        if parent is not None and compiled is not None and handover is not None:
-            reason, status, its, njev, values, hand, t_solve = compiled.visit(
-                handover, parent, (x, y, z),
-                np.array([(i - parent.i) * h, (j - parent.j) * h, 0.0]))
-            pt = _Point(i, j, _CODE[reason], status, its, offset, clock() - t0, values,
-                        njev + (1 if values else 0), t_solve)
-            if hand is not None:
-                front[(i, j)] = (None, hand)
-                queue.append((i, j))
-            points.append(pt)
-            seen[(i, j)] = pt
-            return hand is not None
         if guess is None:
             sol = _cold_solve(robot, [x, y, z], load, orientation)
         else:
@@ -808,6 +776,15 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
     for i, j in _seed_candidates(opts):
         if visit(i, j, None, None):
             break
+    if compiled is not None and queue and front[queue[0]][1] is not None:
+        # the rest of the plane in one compiled call
+        seed = points[0]
+        rows, visited = compiled.plane(seed, front[queue[0]][1], z, r2)
+        rest = [pt for pt in failed_seeds if not visited(pt.i, pt.j)]
+        if rest:
+            more = _pack(robot, rest)
+            rows = {k: np.concatenate([v, more[k]]) for k, v in rows.items()}
+        return rows
     while queue:
         key = queue.popleft()
         parent = seen[key]

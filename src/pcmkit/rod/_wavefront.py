@@ -20,7 +20,10 @@ reference path in agreement.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from . import _kernels as K
 from ._kernels import _JIT
@@ -193,3 +196,288 @@ def point_measures(
         return PM_IK_SINGULAR
     scalars[SC_IK_SIGN] = _lu_sign(Ai, piv_ik)
     return PM_OK
+
+
+# ---------------------------------------------------------------------------------------------
+# one whole plane
+# ---------------------------------------------------------------------------------------------
+
+@intrinsic
+def _monotonic(typingctx, clock_id):
+    """clock_gettime(clock_id) in seconds (a float), callable from compiled code (the
+    plane kernel times every point as the reference path does with time.perf_counter)."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        i32, i64, f64 = ir.IntType(32), ir.IntType(64), ir.DoubleType()
+        ts = cgutils.alloca_once(builder, ir.ArrayType(i64, 2))
+        fnty = ir.FunctionType(i32, [i32, ts.type])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "clock_gettime")
+        builder.call(fn, [builder.trunc(args[0], i32), ts])
+        zero = ir.Constant(i32, 0)
+        sec = builder.load(builder.gep(ts, [zero, zero]))
+        nsec = builder.load(builder.gep(ts, [zero, ir.Constant(i32, 1)]))
+        return builder.fadd(builder.sitofp(sec, f64),
+                            builder.fmul(builder.sitofp(nsec, f64), ir.Constant(f64, 1e-9)))
+
+    return sig, codegen
+
+
+@njit(**_JIT)
+def monotonic(clock_id):
+    """clock_gettime(clock_id), s (for the tests: the same clock as time.clock_gettime)."""
+    return _monotonic(clock_id)
+
+
+@njit(**_JIT)
+def _grown(a, c):
+    """``a`` with its first dimension enlarged to ``c`` (the first rows copied)."""
+    out = np.empty((c,) + a.shape[1:], dtype=a.dtype)
+    out[:a.shape[0]] = a
+    return out
+
+
+@njit(**_JIT)
+def _nanmin_row(a):
+    """min of a 1-D array ignoring NaN (NaN if all are NaN)."""
+    m = np.nan
+    for v in a:
+        if v == v and not (v >= m):
+            m = v
+    return m
+
+
+# plane_wavefront's codes: the indices it writes (stop reasons and solver statuses, in the
+# order of the ``codes`` argument)
+(C_REACHABLE, C_NOT_CONVERGED, C_SINGULAR_DET, C_SINGULAR_CONDITION, C_SINGULAR_JT,
+ C_ACTUATOR_RANGE, C_JOINT_TILT, C_STRAIN_LIMIT, C_GRID_LIMIT, C_ST_CONVERGED,
+ C_ST_CONTINUATION_FAILED) = range(11)
+N_CODES = 11
+
+
+@njit(**_JIT)
+def plane_wavefront(
+    z, h, r2, G, seen, clock_id, codes, checks, max_condition, jt_drop_ratio, input_lo,
+    input_hi, tilt_limit, strain_limit, stress_limit, icol,
+    seed_nodes, seed_R, seed_inputs, seed_T, seed_dpos, seed_dlength, seed_Phi, seed_LU,
+    seed_piv, ps_const, ps_scratch, ns_const, pm_const, pm_scratch,
+    o_i, o_j, o_reason, o_status, o_iterations, o_pdi, o_pdj, o_seconds, o_solve, o_jacobians,
+    o_inputs, o_q, o_parasitic, o_tilt, o_sv, o_jt_cond, o_ik_cond, o_ik_min, o_fk_cond,
+    o_sign, o_strain, o_joint_tilt,
+):
+    """The wavefront of one plane after its seed, in one compiled call.
+
+    The breadth-first walk of ``pcmkit.analysis.workspace.solve_plane`` (the same order,
+    checks and stored values as its reference path): from the accepted seed in row 0 of the
+    outputs, every accepted point's 4 neighbours (+x, +y, -x, -y) not yet seen are solved
+    from the point's hand-over (:func:`predict_start`, ``_kernels.newton_solve``,
+    :func:`point_measures`), then checked in the reference path's order (determinant sign
+    against the parent, condition number, J_T's smallest singular value against the
+    parent's, actuator range, joint tilt, material limits); a reachable point keeps its
+    hand-over (state, factorised IK Jacobian, tangent) until its own neighbours are done.
+
+    z, h : the plane height and grid step; r2 : the squared radius (points beyond: the grid
+    limit); G : ``seen`` is (2G+1, 2G+1), the visiting row of grid point (i, j) at
+    [i + G, j + G] (-1: not seen; the seed's set); clock_id : for clock_gettime; codes :
+    (N_CODES,) stop reason and solver status codes (C_* order); checks : (3,) actuator
+    range, joint tilt, material limits checked (0/1); input_lo/hi, tilt_limit (inf: none),
+    strain_limit, stress_limit (NaN: none): the limits; icol: the IK columns; seed_*: the
+    seed's hand-over; ps/ns/pm_const, ps/pm_scratch: the constant and scratch arguments of
+    the three steps (as ``_Compiled`` builds them). o_*: the per-point outputs, filled by
+    the caller with their "no value" (NaN, 0, -1 for the status), row 0 the seed's (its
+    ik sign and J_T singular values are read); the value rows are written only where the
+    reference path stores values. Returns the number of rows written (the seed's
+    included).
+    """
+    N = seed_nodes.shape[0]
+    S = seed_nodes.shape[1]
+    n = seed_inputs.shape[0]
+    nr = seed_LU.shape[0]
+    nc = seed_LU.shape[1]
+    nsv = min(3, n)
+    M = o_i.shape[0]
+    # hand-over slots of the points whose neighbours are pending (grown on demand)
+    C = 16
+    h_nodes = np.empty((C, N, S, 13))
+    h_R = np.empty((C, 3, 3))
+    h_inputs = np.empty((C, n))
+    h_T = np.empty((C,) + seed_T.shape)
+    h_dpos = np.empty((C, N, 3))
+    h_dlength = np.empty((C, N))
+    h_Phi = np.empty((C,) + seed_Phi.shape)
+    h_LU = np.empty((C, nr, nc))
+    h_piv = np.empty((C, nc), dtype=np.int64)
+    free = np.arange(C - 1, -1, -1)
+    nfree = C
+    nfree -= 1
+    s0 = free[nfree]
+    h_nodes[s0] = seed_nodes
+    h_R[s0] = seed_R
+    h_inputs[s0] = seed_inputs
+    h_T[s0] = seed_T
+    h_dpos[s0] = seed_dpos
+    h_dlength[s0] = seed_dlength
+    h_Phi[s0] = seed_Phi
+    h_LU[s0] = seed_LU
+    h_piv[s0] = seed_piv
+    slot = np.empty(M, dtype=np.int64)
+    slot[0] = s0
+    queue = np.empty(M, dtype=np.int64)
+    queue[0] = 0
+    head, tail, count = 0, 1, 1
+    # per-point work
+    Phi = np.empty(seed_Phi.shape)
+    LU = np.empty((nr, nc))
+    piv = np.empty(nc, dtype=np.int64)
+    position = np.empty(3)
+    d = np.zeros(3)
+    valid = np.ones(1, dtype=np.int64)
+    info = np.empty(4)
+    tips = np.empty((N, 13))
+    R_out = np.empty((3, 3))
+    svT = np.empty(nsv)
+    max_stress = np.full(N, np.nan)
+    Jsub = np.empty((nr, nc))
+    Js = pm_scratch[8]
+    scalars = pm_scratch[-1]
+    di = (1, 0, -1, 0)
+    dj = (0, 1, 0, -1)
+    while head < tail:
+        prow = queue[head]
+        head += 1
+        ps = slot[prow]
+        pi, pj = o_i[prow], o_j[prow]
+        p_sign = o_sign[prow]
+        p_svmin = _nanmin_row(o_sv[prow])
+        for k in range(4):
+            i, j = pi + di[k], pj + dj[k]
+            if seen[i + G, j + G] >= 0:
+                continue
+            row = count
+            count += 1
+            seen[i + G, j + G] = row
+            o_i[row], o_j[row] = i, j
+            o_pdi[row], o_pdj[row] = pi - i, pj - j
+            x, y = i * h, j * h
+            if x * x + y * y > r2:
+                o_reason[row] = codes[C_GRID_LIMIT]
+                continue
+            t0 = _monotonic(clock_id)
+            if nfree == 0:  # more slots
+                C2 = 2 * C
+                h_nodes = _grown(h_nodes, C2)
+                h_R = _grown(h_R, C2)
+                h_inputs = _grown(h_inputs, C2)
+                h_T = _grown(h_T, C2)
+                h_dpos = _grown(h_dpos, C2)
+                h_dlength = _grown(h_dlength, C2)
+                h_Phi = _grown(h_Phi, C2)
+                h_LU = _grown(h_LU, C2)
+                h_piv = _grown(h_piv, C2)
+                free = np.empty(C2, dtype=np.int64)  # empty now: the new slots
+                free[:C] = np.arange(C2 - 1, C - 1, -1)
+                nfree = C
+                C = C2
+            s = free[nfree - 1]
+            nodes, R, inputs = h_nodes[s], h_R[s], h_inputs[s]
+            d[0], d[1] = (i - pi) * h, (j - pj) * h
+            predict_start(h_nodes[ps], h_R[ps], h_inputs[ps], h_T[ps], d, h_Phi[ps],
+                          h_dpos[ps], h_dlength[ps], *ps_const, nodes, R, inputs, *ps_scratch)
+            Phi[...] = h_Phi[ps]
+            LU[...] = h_LU[ps]
+            piv[:] = h_piv[ps]
+            position[0], position[1], position[2] = x, y, z
+            valid[0] = 1
+            t1 = _monotonic(clock_id)
+            K.newton_solve(nodes, position, R, inputs, *ns_const, Phi, LU, piv, valid, info,
+                           tips)
+            o_solve[row] = _monotonic(clock_id) - t1 + (t1 - t0)
+            o_iterations[row] = int(info[1])
+            njev = int(info[2])
+            o_jacobians[row] = njev
+            if int(info[0]) != K.ST_CONVERGED:
+                # as robot.inverse reports it: the warm solve failed, no continuation
+                o_reason[row] = codes[C_NOT_CONVERGED]
+                o_status[row] = codes[C_ST_CONTINUATION_FAILED]
+                o_seconds[row] = _monotonic(clock_id) - t0
+                continue
+            o_status[row] = codes[C_ST_CONVERGED]
+            q = o_q[row]
+            jt = o_joint_tilt[row]
+            max_strain = o_strain[row]
+            st = point_measures(nodes, position, R, inputs, tips, *pm_const, R_out, q, jt,
+                                h_Phi[s], h_LU[s], h_piv[s], h_T[s], svT, max_strain,
+                                max_stress, h_dpos[s], h_dlength[s], *pm_scratch)
+            if st == PM_FK_SINGULAR or st == PM_TP_SINGULAR or st == PM_BAD_LENGTH:
+                q[:] = np.nan
+                jt[:] = np.nan
+                max_strain[:] = np.nan
+                o_reason[row] = codes[C_SINGULAR_CONDITION]
+                o_seconds[row] = _monotonic(clock_id) - t0
+                continue
+            sign = 0
+            if st == PM_IK_SINGULAR:
+                # the reference path takes the sign from slogdet (the condition number is
+                # then beyond 1e14: the point stops here)
+                for a in range(nr):
+                    for b in range(nc):
+                        Jsub[a, b] = Js[a, icol[b]]
+                sg, _ = np.linalg.slogdet(Jsub)
+                sign = int(sg)
+                if sign == 0:
+                    q[:] = np.nan
+                    jt[:] = np.nan
+                    max_strain[:] = np.nan
+                    o_reason[row] = codes[C_SINGULAR_CONDITION]
+                    o_seconds[row] = _monotonic(clock_id) - t0
+                    continue
+            else:
+                sign = int(scalars[SC_IK_SIGN])
+            # the stored values
+            o_jacobians[row] = njev + 1
+            o_inputs[row] = inputs
+            o_parasitic[row] = scalars[SC_PARASITIC]
+            o_tilt[row] = scalars[SC_TILT]
+            o_sv[row, :nsv] = svT
+            o_jt_cond[row] = scalars[SC_JT_COND]
+            o_ik_cond[row] = scalars[SC_IK_COND]
+            o_ik_min[row] = scalars[SC_IK_MIN]
+            o_fk_cond[row] = scalars[SC_FK_COND]
+            o_sign[row] = sign
+            # the checks after convergence, in the reference path's order
+            if st == PM_IK_SINGULAR:
+                reason = C_SINGULAR_CONDITION
+            elif sign != p_sign:
+                reason = C_SINGULAR_DET
+            elif not (scalars[SC_IK_COND] <= max_condition):
+                reason = C_SINGULAR_CONDITION
+            elif _nanmin_row(o_sv[row]) < jt_drop_ratio * p_svmin:
+                reason = C_SINGULAR_JT
+            else:
+                reason = C_REACHABLE
+                if checks[0]:
+                    for a in range(n):
+                        if inputs[a] < input_lo[a] or inputs[a] > input_hi[a]:
+                            reason = C_ACTUATOR_RANGE
+                            break
+                if reason == C_REACHABLE and checks[1]:
+                    for a in range(N):
+                        if jt[a] > tilt_limit[a]:
+                            reason = C_JOINT_TILT
+                            break
+                if reason == C_REACHABLE and checks[2]:
+                    for a in range(N):
+                        if max_strain[a] > strain_limit[a] or max_stress[a] > stress_limit[a]:
+                            reason = C_STRAIN_LIMIT
+                            break
+            o_reason[row] = codes[reason]
+            if reason == C_REACHABLE:  # keeps its slot until its neighbours are done
+                nfree -= 1
+                slot[row] = s
+                queue[tail] = row
+                tail += 1
+            o_seconds[row] = _monotonic(clock_id) - t0
+        # the parent's neighbours are done: its slot is free again
+        free[nfree] = ps
+        nfree += 1
+    return count
