@@ -116,6 +116,9 @@ def test_predictor_saves_newton_iterations(monkeypatch):
     plain = solve_plane(robot, 0.46, LoadCase("no_load"), opts)
     ok_p, ok_q = pred["stop_reason"] == 0, plain["stop_reason"] == 0
     assert ok_p.sum() >= 60 and ok_p.sum() >= ok_q.sum()
+    # each warm point's solve starts with a fresh Jacobian (+ 1 for the measures)
+    warm = ok_p & ((pred["parent_di"] != 0) | (pred["parent_dj"] != 0))
+    assert np.all(pred["jacobians"][warm] >= 2)
     assert pred["iterations"][ok_p].mean() < 0.9 * plain["iterations"][ok_q].mean()
     key_p = {(i, j): k for k, (i, j) in enumerate(zip(pred["i"], pred["j"], strict=True))}
     both = [(key_p[(i, j)], k) for k, (i, j) in enumerate(zip(plain["i"], plain["j"],
@@ -139,7 +142,7 @@ def test_predict_start_kernel_is_the_python_predictor():
     d = np.array([0.01, 0.0, 0.0])
     start = W._predicted(robot, parent, h, d)
     py = start.state
-    assert py.lin is h.lin and parent.state.lin is not h.lin
+    assert py.lin is None  # the child's solve starts with a fresh Jacobian
     N, S = lay.n_rods, lay.n_segments
     nodes, R, inputs = np.empty((N, S, 13)), np.empty((3, 3)), np.empty(robot.n_inputs)
     PW.predict_start(parent.state.nodes, parent.state.rotation, parent.state.inputs, h.tangent,
@@ -156,3 +159,18 @@ def test_predict_start_kernel_is_the_python_predictor():
     err_pred = np.abs(inputs - child.inputs).max()
     err_parent = np.abs(parent.inputs - child.inputs).max()
     assert err_pred < 0.1 * err_parent
+
+
+def test_reference_backend_plane_is_the_compiled_plane():
+    """The reference (NumPy) backend runs the Python wavefront with its own kernels; it
+    finds the same points, reasons and values as the compiled plane."""
+    opts = WavefrontOptions(0.02, limits=("actuator_range",), max_radius=0.02)
+    ref = solve_plane(pcmkit.load_design("keops-delta", backend="reference"), 0.46,
+                      LoadCase("no_load"), opts)
+    got = solve_plane(pcmkit.load_design("keops-delta"), 0.46, LoadCase("no_load"), opts)
+    assert (got["stop_reason"] == 0).sum() >= 5
+    for name in ("i", "j", "stop_reason", "solver_status", "parent_di", "parent_dj",
+                 "ik_det_sign"):
+        np.testing.assert_array_equal(got[name], ref[name], err_msg=name)
+    for name in ("inputs", "quaternion", "parasitic_angle", "max_strain", *LOOSE):
+        np.testing.assert_allclose(got[name], ref[name], rtol=1e-6, atol=1e-12, err_msg=name)

@@ -449,10 +449,17 @@ def _tangent(robot, lin, sol) -> tuple:
     units = _column_units(robot)[icol]
     LU, piv = lin.lu
     T = np.zeros((J.shape[1], 3))
-    ds = np.empty(len(icol))
+    if robot.backend == "numba":
+        ds = np.empty(len(icol))
+        for a in range(3):
+            robot._kern.lu_solve(LU, piv, -J[:, Nz + a], ds)
+            T[icol, a] = ds * units
+    else:  # the reference backend's linearisations are scipy LU factorisations
+        import scipy.linalg
+
+        T[icol] = scipy.linalg.lu_solve((LU, piv), -J[:, Nz:Nz + 3],
+                                        check_finite=False) * units[:, None]
     for a in range(3):
-        robot._kern.lu_solve(LU, piv, -J[:, Nz + a], ds)
-        T[icol, a] = ds * units
         T[Nz + a, a] = 1.0
     _, dpos, _, dlength = robot.base_frames(sol.state.inputs)
     return T, dpos, dlength
@@ -470,20 +477,22 @@ class _NoDefects:
 def _predicted(robot, parent, h: _Handover, d: NDArray):
     """The start of a warm solve at ``parent``'s position + ``d``: the parent's state moved
     along the tangent of the IK solution (``h.tangent @ d``, interior nodes through the
-    parent's segment maps: error O(h^2) where the parent's own state is O(h) off), with the
-    parent's exact linearisation for the chord steps and no solver history. A new Solution
-    sharing the parent's other fields.
+    parent's segment maps: error O(h^2) where the parent's own state is O(h) off), without
+    a linearisation (the solve starts with a fresh Jacobian there) and without solver
+    history. A new Solution sharing the parent's other fields.
 
     (Measured on keops-delta, see docs/workspace.md: better than the parent's state alone;
     a Hermite start from the point opposite the parent, or a Jacobian extrapolated from
-    it, saved at most 0.2 iterations at 10 mm and cost iterations and points at 20-40 mm.)
+    it, saved at most 0.2 iterations at 10 mm and cost iterations and points at 20-40 mm.
+    Chord steps with the parent's exact Jacobian contract by only 0.3-0.8 per step at
+    10 mm: a fresh Jacobian at the start costs less than the chord steps it saves.)
     """
     zero = robot.__dict__.get("_workspace_no_defects")
     if zero is None:
         zero = robot.__dict__["_workspace_no_defects"] = _NoDefects(robot)
     st = _apply(robot, parent.state, h.tangent @ d, 1.0, "inverse", zero, h.dpos, h.dlength,
                 h.lin.Phi)
-    st.lin = h.lin
+    st.lin = None  # a fresh Jacobian at the start (see _wavefront.plane_wavefront)
     st.prev = NO_HISTORY
     new = object.__new__(Solution)
     new.__dict__.update(parent.__dict__)
@@ -587,13 +596,12 @@ class _Compiled:
             out[k][0] = v[0]
         seen = np.full((2 * G + 1, 2 * G + 1), -1, dtype=np.int64)
         seen[seed.i + G, seed.j + G] = 0
-        lin = hand.lin
         count = W.plane_wavefront(
             float(z), float(h), float(r2), G, seen, _CLOCK, self.codes, self.checks,
             float(opts.max_condition), float(opts.jt_drop_ratio), self.input_lo,
             self.input_hi, self.tilt_limit, lay.strain_limit, lay.stress_limit, self.icol,
-            hand.nodes, hand.R, hand.inputs, hand.tangent, hand.dpos, hand.dlength, lin.Phi,
-            lin.lu[0], lin.lu[1], self.ps_const, self.ps_scratch, self.ns_const, self.pm_const,
+            hand.nodes, hand.R, hand.inputs, hand.tangent, hand.dpos, hand.dlength,
+            hand.lin.Phi, self.ps_const, self.ps_scratch, self.ns_const, self.pm_const,
             self.pm_scratch, *(out[k] for k in _ROW_FIELDS))
         rows = {k: v[:count].copy() for k, v in out.items()}
 

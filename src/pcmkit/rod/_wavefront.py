@@ -1,20 +1,22 @@
-"""Compiled per-point steps of the workspace wavefront (plain arrays in and out).
+"""The compiled workspace wavefront (plain arrays in and out).
 
 The wavefront (:mod:`pcmkit.analysis.workspace`) solves the IK of every grid point warm
 started from an accepted neighbour and evaluates the singularity measures there. Its
 reference path composes these steps from Python (``robot.inverse``, ``_assess``, the NumPy
-or compiled kernels one by one); with the numba backend the two steps below do the same
-in two calls per point:
+or compiled kernels one by one, the breadth-first walk in Python); with the numba backend
+:func:`plane_wavefront` runs the whole plane after its seed in one call, with per point:
 
 * :func:`predict_start`: the start of a point's Newton solve, the parent's state moved
   along the tangent of the IK solution manifold;
+* ``_kernels.newton_solve`` from there, with a fresh Jacobian at the start;
 * :func:`point_measures`: at a converged point, the exact Jacobian, the sensitivities'
-  linear algebra, the singularity measures, the IK linearisation and tangent handed to the
-  neighbours, the solution summary and the rod strains.
+  linear algebra, the singularity measures, the tangent and segment maps handed to the
+  neighbours, the solution summary and the rod strains;
+* the stop checks of the reference path, in its order.
 
-Both are compositions of the kernels in :mod:`pcmkit.rod._kernels` (same arithmetic, in
-one compiled call). tests/workspace/test_compiled_path.py keeps this path and the
-reference path in agreement.
+All are compositions of the kernels in :mod:`pcmkit.rod._kernels` (same arithmetic).
+tests/workspace/test_compiled_path.py keeps this path and the reference path in
+agreement.
 """
 
 from __future__ import annotations
@@ -259,8 +261,8 @@ N_CODES = 11
 def plane_wavefront(
     z, h, r2, G, seen, clock_id, codes, checks, max_condition, jt_drop_ratio, input_lo,
     input_hi, tilt_limit, strain_limit, stress_limit, icol,
-    seed_nodes, seed_R, seed_inputs, seed_T, seed_dpos, seed_dlength, seed_Phi, seed_LU,
-    seed_piv, ps_const, ps_scratch, ns_const, pm_const, pm_scratch,
+    seed_nodes, seed_R, seed_inputs, seed_T, seed_dpos, seed_dlength, seed_Phi, ps_const,
+    ps_scratch, ns_const, pm_const, pm_scratch,
     o_i, o_j, o_reason, o_status, o_iterations, o_pdi, o_pdj, o_seconds, o_solve, o_jacobians,
     o_inputs, o_q, o_parasitic, o_tilt, o_sv, o_jt_cond, o_ik_cond, o_ik_min, o_fk_cond,
     o_sign, o_strain, o_joint_tilt,
@@ -274,7 +276,8 @@ def plane_wavefront(
     :func:`point_measures`), then checked in the reference path's order (determinant sign
     against the parent, condition number, J_T's smallest singular value against the
     parent's, actuator range, joint tilt, material limits); a reachable point keeps its
-    hand-over (state, factorised IK Jacobian, tangent) until its own neighbours are done.
+    hand-over (state, segment maps, tangent) until its own neighbours are done. A point's
+    Newton solve starts from the predicted state with a fresh Jacobian there.
 
     z, h : the plane height and grid step; r2 : the squared radius (points beyond: the grid
     limit); G : ``seen`` is (2G+1, 2G+1), the visiting row of grid point (i, j) at
@@ -282,8 +285,9 @@ def plane_wavefront(
     (N_CODES,) stop reason and solver status codes (C_* order); checks : (3,) actuator
     range, joint tilt, material limits checked (0/1); input_lo/hi, tilt_limit (inf: none),
     strain_limit, stress_limit (NaN: none): the limits; icol: the IK columns; seed_*: the
-    seed's hand-over; ps/ns/pm_const, ps/pm_scratch: the constant and scratch arguments of
-    the three steps (as ``_Compiled`` builds them). o_*: the per-point outputs, filled by
+    seed's hand-over (state, tangent, base frame derivatives, segment maps Phi);
+    ps/ns/pm_const, ps/pm_scratch: the constant and scratch arguments of the three steps
+    (as ``_Compiled`` builds them). o_*: the per-point outputs, filled by
     the caller with their "no value" (NaN, 0, -1 for the status), row 0 the seed's (its
     ik sign and J_T singular values are read); the value rows are written only where the
     reference path stores values. Returns the number of rows written (the seed's
@@ -292,8 +296,8 @@ def plane_wavefront(
     N = seed_nodes.shape[0]
     S = seed_nodes.shape[1]
     n = seed_inputs.shape[0]
-    nr = seed_LU.shape[0]
-    nc = seed_LU.shape[1]
+    nc = icol.shape[0]
+    nr = seed_T.shape[0] - n
     nsv = min(3, n)
     M = o_i.shape[0]
     # hand-over slots of the points whose neighbours are pending (grown on demand)
@@ -305,8 +309,6 @@ def plane_wavefront(
     h_dpos = np.empty((C, N, 3))
     h_dlength = np.empty((C, N))
     h_Phi = np.empty((C,) + seed_Phi.shape)
-    h_LU = np.empty((C, nr, nc))
-    h_piv = np.empty((C, nc), dtype=np.int64)
     free = np.arange(C - 1, -1, -1)
     nfree = C
     nfree -= 1
@@ -318,17 +320,17 @@ def plane_wavefront(
     h_dpos[s0] = seed_dpos
     h_dlength[s0] = seed_dlength
     h_Phi[s0] = seed_Phi
-    h_LU[s0] = seed_LU
-    h_piv[s0] = seed_piv
     slot = np.empty(M, dtype=np.int64)
     slot[0] = s0
     queue = np.empty(M, dtype=np.int64)
     queue[0] = 0
     head, tail, count = 0, 1, 1
-    # per-point work
+    # per-point work (the solver's linearisation; the IK LU of the measures)
     Phi = np.empty(seed_Phi.shape)
     LU = np.empty((nr, nc))
     piv = np.empty(nc, dtype=np.int64)
+    Ai = np.empty((nr, nc))
+    piv_ik = np.empty(nc, dtype=np.int64)
     position = np.empty(3)
     d = np.zeros(3)
     valid = np.ones(1, dtype=np.int64)
@@ -372,8 +374,6 @@ def plane_wavefront(
                 h_dpos = _grown(h_dpos, C2)
                 h_dlength = _grown(h_dlength, C2)
                 h_Phi = _grown(h_Phi, C2)
-                h_LU = _grown(h_LU, C2)
-                h_piv = _grown(h_piv, C2)
                 free = np.empty(C2, dtype=np.int64)  # empty now: the new slots
                 free[:C] = np.arange(C2 - 1, C - 1, -1)
                 nfree = C
@@ -383,11 +383,11 @@ def plane_wavefront(
             d[0], d[1] = (i - pi) * h, (j - pj) * h
             predict_start(h_nodes[ps], h_R[ps], h_inputs[ps], h_T[ps], d, h_Phi[ps],
                           h_dpos[ps], h_dlength[ps], *ps_const, nodes, R, inputs, *ps_scratch)
-            Phi[...] = h_Phi[ps]
-            LU[...] = h_LU[ps]
-            piv[:] = h_piv[ps]
             position[0], position[1], position[2] = x, y, z
-            valid[0] = 1
+            # the solve starts with a fresh (solver) Jacobian at the predicted start: the
+            # parent's exact one contracts chord steps by only 0.3-0.8 at 10 mm (by ~1e-3
+            # the fresh one), and under load a first chord step diverges
+            valid[0] = 0
             t1 = _monotonic(clock_id)
             K.newton_solve(nodes, position, R, inputs, *ns_const, Phi, LU, piv, valid, info,
                            tips)
@@ -406,7 +406,7 @@ def plane_wavefront(
             jt = o_joint_tilt[row]
             max_strain = o_strain[row]
             st = point_measures(nodes, position, R, inputs, tips, *pm_const, R_out, q, jt,
-                                h_Phi[s], h_LU[s], h_piv[s], h_T[s], svT, max_strain,
+                                h_Phi[s], Ai, piv_ik, h_T[s], svT, max_strain,
                                 max_stress, h_dpos[s], h_dlength[s], *pm_scratch)
             if st == PM_FK_SINGULAR or st == PM_TP_SINGULAR or st == PM_BAD_LENGTH:
                 q[:] = np.nan
