@@ -73,7 +73,7 @@ def compare(robot, zs, opts: WavefrontOptions, rounds: int = 3) -> None:
     print(f"same-run comparison, one process, {len(zs)} planes z = "
           + ", ".join(f"{z:.3f}" for z in zs) + f" m, {rounds} rounds A B (A: reference):")
     for ref, label in ((True, "reference path (sensitivities, parent's own J)"),
-                       (False, "current path (exact J at parent handed over)")):
+                       (False, "current path (compiled plane, tangent start, fresh J)")):
         best = min(runs[ref], key=lambda x: x["ms"])
         print(f"  {label}: {best['points']} points ({best['reachable']} reachable), "
               f"{best['ms']:.2f} ms/point in the best round (IK solve {best['ms_solve']:.2f} "
