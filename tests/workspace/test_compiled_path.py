@@ -174,3 +174,33 @@ def test_reference_backend_plane_is_the_compiled_plane():
         np.testing.assert_array_equal(got[name], ref[name], err_msg=name)
     for name in ("inputs", "quaternion", "parasitic_angle", "max_strain", *LOOSE):
         np.testing.assert_allclose(got[name], ref[name], rtol=1e-6, atol=1e-12, err_msg=name)
+
+
+def test_compiled_plane_pauses_and_grows_without_changing_the_result(monkeypatch):
+    """The compiled plane returns to Python every _BUDGET points (a Ctrl-C is handled
+    there) and asks for more hand-over slots when the front needs them; neither changes
+    the result: 1 point per call and 2 initial slots give the defaults' plane."""
+    robot = pcmkit.load_design("keops-delta")
+    opts = WavefrontOptions(0.01, limits=("actuator_range",), max_radius=0.06)
+    ref = solve_plane(robot, 0.44, LoadCase("no_load"), opts)
+    calls = []
+    from pcmkit.rod import _wavefront as PW
+
+    plane_wavefront = PW.plane_wavefront
+
+    def counting(*args):
+        status = plane_wavefront(*args)
+        calls.append(status)
+        return status
+
+    monkeypatch.setattr(PW, "plane_wavefront", counting)
+    monkeypatch.setattr(W, "_BUDGET", 1)
+    monkeypatch.setattr(W, "_SLOTS", 2)
+    got = solve_plane(robot, 0.44, LoadCase("no_load"), opts)
+    assert (got["stop_reason"] == 0).sum() >= 80
+    assert calls.count(PW.PW_NEED_SLOTS) >= 3  # 2 -> 4 -> 8 -> 16 slots at least
+    assert calls.count(PW.PW_PAUSED) >= len(got["i"]) - 2
+    assert calls[-1] == PW.PW_DONE
+    for name in ref:
+        if name not in ("seconds", "solve_seconds"):
+            np.testing.assert_array_equal(got[name], ref[name], err_msg=name)

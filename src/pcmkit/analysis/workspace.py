@@ -578,9 +578,9 @@ class _Compiled:
     def plane(self, seed: _Point, hand: _Handover, z: float, r2: float
               ) -> tuple[dict[str, NDArray], Callable[[int, int], bool]]:
         """The wavefront of the plane at height ``z`` from its accepted ``seed`` (with its
-        hand-over) in one compiled call (:func:`pcmkit.rod._wavefront.plane_wavefront`):
-        the rows :func:`solve_plane` returns, the seed's first, and whether a grid point
-        was visited."""
+        hand-over) in compiled code (:func:`pcmkit.rod._wavefront.plane_wavefront`, called
+        for every ``_BUDGET`` points): the rows :func:`solve_plane` returns, the seed's
+        first, and whether a grid point was visited."""
         W = self.W
         opts, lay, robot = self.opts, self.lay, self.robot
         h = opts.step
@@ -596,13 +596,36 @@ class _Compiled:
             out[k][0] = v[0]
         seen = np.full((2 * G + 1, 2 * G + 1), -1, dtype=np.int64)
         seen[seed.i + G, seed.j + G] = 0
-        count = W.plane_wavefront(
-            float(z), float(h), float(r2), G, seen, _CLOCK, self.codes, self.checks,
-            float(opts.max_condition), float(opts.jt_drop_ratio), self.input_lo,
-            self.input_hi, self.tilt_limit, lay.strain_limit, lay.stress_limit, self.icol,
+        # the hand-over slots (the seed's in slot 0), enlarged when the kernel asks
+        slots = [np.empty((_SLOTS, *np.shape(a))) for a in (
             hand.nodes, hand.R, hand.inputs, hand.tangent, hand.dpos, hand.dlength,
-            hand.lin.Phi, self.ps_const, self.ps_scratch, self.ns_const, self.pm_const,
-            self.pm_scratch, *(out[k] for k in _ROW_FIELDS))
+            hand.lin.Phi)]
+        for arr, a in zip(slots, (hand.nodes, hand.R, hand.inputs, hand.tangent, hand.dpos,
+                                  hand.dlength, hand.lin.Phi), strict=True):
+            arr[0] = a
+        free = np.zeros(_SLOTS, dtype=np.int64)  # the stack of free slots (0 is taken)
+        free[:_SLOTS - 1] = np.arange(_SLOTS - 1, 0, -1)
+        slot = np.zeros(M, dtype=np.int64)
+        queue = np.zeros(M, dtype=np.int64)
+        ctr = np.array([0, 1, 1, _SLOTS - 1, 0], dtype=np.int64)
+        fixed = (float(z), float(h), float(r2), G, seen, _CLOCK, self.codes, self.checks,
+                 float(opts.max_condition), float(opts.jt_drop_ratio), self.input_lo,
+                 self.input_hi, self.tilt_limit, lay.strain_limit, lay.stress_limit,
+                 self.icol)
+        rest = (self.ps_const, self.ps_scratch, self.ns_const, self.pm_const,
+                self.pm_scratch, *(out[k] for k in _ROW_FIELDS))
+        while True:  # a Ctrl-C is handled between two calls
+            status = W.plane_wavefront(*fixed, *slots, free, slot, queue, ctr, _BUDGET,
+                                       *rest)
+            if status == W.PW_DONE:
+                break
+            if status == W.PW_NEED_SLOTS:  # twice as many; the new ones are free
+                c = len(slots[0])
+                slots = [np.concatenate([a, np.empty_like(a)]) for a in slots]
+                free = np.zeros(2 * c, dtype=np.int64)  # it was empty
+                free[:c] = np.arange(2 * c - 1, c - 1, -1)
+                ctr[W.CTR_NFREE] = c
+        count = int(ctr[W.CTR_COUNT])
         rows = {k: v[:count].copy() for k, v in out.items()}
 
         def visited(i: int, j: int) -> bool:
@@ -619,6 +642,10 @@ _ROW_FIELDS = (
     "ik_min_singular_value", "fk_condition_number", "ik_det_sign", "max_strain", "joint_tilt")
 # the clock of the compiled plane's per-point times (time.perf_counter's on Linux)
 _CLOCK = getattr(time, "CLOCK_MONOTONIC", None)
+# hand-over slots at the start of a compiled plane (doubled when the front needs more)
+_SLOTS = 16
+# points per compiled call (~0.1 s): a Ctrl-C waits at most that long
+_BUDGET = 256
 
 
 def _with_linearization(sol, lin):

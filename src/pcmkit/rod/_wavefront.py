@@ -232,14 +232,6 @@ def monotonic(clock_id):
 
 
 @njit(**_JIT)
-def _grown(a, c):
-    """``a`` with its first dimension enlarged to ``c`` (the first rows copied)."""
-    out = np.empty((c,) + a.shape[1:], dtype=a.dtype)
-    out[:a.shape[0]] = a
-    return out
-
-
-@njit(**_JIT)
 def _nanmin_row(a):
     """min of a 1-D array ignoring NaN (NaN if all are NaN)."""
     m = np.nan
@@ -256,84 +248,74 @@ def _nanmin_row(a):
  C_ST_CONTINUATION_FAILED) = range(11)
 N_CODES = 11
 
+# plane_wavefront's return value
+PW_DONE = 0        # the wavefront is exhausted
+PW_PAUSED = 1      # ``budget`` points visited in this call: call again to go on
+PW_NEED_SLOTS = 2  # no free hand-over slot: enlarge the slots, then call again
+
+# its state vector ``ctr``
+CTR_HEAD, CTR_TAIL, CTR_COUNT, CTR_NFREE, CTR_NEXT = range(5)
+
 
 @njit(**_JIT)
 def plane_wavefront(
     z, h, r2, G, seen, clock_id, codes, checks, max_condition, jt_drop_ratio, input_lo,
     input_hi, tilt_limit, strain_limit, stress_limit, icol,
-    seed_nodes, seed_R, seed_inputs, seed_T, seed_dpos, seed_dlength, seed_Phi, ps_const,
-    ps_scratch, ns_const, pm_const, pm_scratch,
+    h_nodes, h_R, h_inputs, h_T, h_dpos, h_dlength, h_Phi, free, slot, queue, ctr, budget,
+    ps_const, ps_scratch, ns_const, pm_const, pm_scratch,
     o_i, o_j, o_reason, o_status, o_iterations, o_pdi, o_pdj, o_seconds, o_solve, o_jacobians,
     o_inputs, o_q, o_parasitic, o_tilt, o_sv, o_jt_cond, o_ik_cond, o_ik_min, o_fk_cond,
     o_sign, o_strain, o_joint_tilt,
 ):
-    """The wavefront of one plane after its seed, in one compiled call.
+    """The wavefront of one plane after its seed, in compiled code; resumable.
 
     The breadth-first walk of ``pcmkit.analysis.workspace.solve_plane`` (the same order,
-    checks and stored values as its reference path): from the accepted seed in row 0 of the
-    outputs, every accepted point's 4 neighbours (+x, +y, -x, -y) not yet seen are solved
-    from the point's hand-over (:func:`predict_start`, ``_kernels.newton_solve``,
-    :func:`point_measures`), then checked in the reference path's order (determinant sign
-    against the parent, condition number, J_T's smallest singular value against the
-    parent's, actuator range, joint tilt, material limits); a reachable point keeps its
-    hand-over (state, segment maps, tangent) until its own neighbours are done. A point's
-    Newton solve starts from the predicted state with a fresh Jacobian there.
+    checks and stored values as its reference path): every accepted point's 4 neighbours
+    (+x, +y, -x, -y) not yet seen are solved from the point's hand-over
+    (:func:`predict_start`, then ``_kernels.newton_solve`` from the predicted state with a
+    fresh Jacobian there, then :func:`point_measures`), then checked in the reference path's
+    order (determinant sign against the parent, condition number, J_T's smallest singular
+    value against the parent's, actuator range, joint tilt, material limits); a reachable
+    point keeps its hand-over (state, segment maps, tangent) in a slot until its own
+    neighbours are done.
+
+    The walk's whole state is in the caller's arrays, so that it can stop and go on: it
+    returns PW_PAUSED after ``budget`` points (the caller can handle a Ctrl-C between two
+    calls), PW_NEED_SLOTS when a point needs a slot and none is free (the caller enlarges
+    the h_* arrays, pushes the new slots on ``free`` and calls again), PW_DONE at the end.
 
     z, h : the plane height and grid step; r2 : the squared radius (points beyond: the grid
     limit); G : ``seen`` is (2G+1, 2G+1), the visiting row of grid point (i, j) at
-    [i + G, j + G] (-1: not seen; the seed's set); clock_id : for clock_gettime; codes :
-    (N_CODES,) stop reason and solver status codes (C_* order); checks : (3,) actuator
-    range, joint tilt, material limits checked (0/1); input_lo/hi, tilt_limit (inf: none),
-    strain_limit, stress_limit (NaN: none): the limits; icol: the IK columns; seed_*: the
-    seed's hand-over (state, tangent, base frame derivatives, segment maps Phi);
+    [i + G, j + G] (-1: not seen); clock_id : for clock_gettime; codes : (N_CODES,) stop
+    reason and solver status codes (C_* order); checks : (3,) actuator range, joint tilt,
+    material limits checked (0/1); input_lo/hi, tilt_limit (inf: none), strain_limit,
+    stress_limit (NaN: none): the limits; icol: the IK columns. h_nodes ... h_Phi: the
+    hand-over slots (state, tangent, base frame derivatives, segment maps); free: the stack
+    of free slots; slot: the slot of each accepted row; queue: the rows of the accepted
+    points in order; ctr: (5,) head and tail of the queue, rows written, free slots, the
+    next neighbour of the queue's head (CTR_*). At the first call: the seed in row 0 of the
+    outputs and in a slot, queue [0], ctr [0, 1, 1, free slots, 0], seen of the seed 0.
     ps/ns/pm_const, ps/pm_scratch: the constant and scratch arguments of the three steps
-    (as ``_Compiled`` builds them). o_*: the per-point outputs, filled by
-    the caller with their "no value" (NaN, 0, -1 for the status), row 0 the seed's (its
-    ik sign and J_T singular values are read); the value rows are written only where the
-    reference path stores values. Returns the number of rows written (the seed's
-    included).
+    (as ``_Compiled`` builds them). o_*: the per-point outputs, filled by the caller with
+    their "no value" (NaN, 0, -1 for the status); the value rows are written only where
+    the reference path stores values.
     """
-    N = seed_nodes.shape[0]
-    S = seed_nodes.shape[1]
-    n = seed_inputs.shape[0]
+    N = h_nodes.shape[1]
+    n = h_inputs.shape[1]
     nc = icol.shape[0]
-    nr = seed_T.shape[0] - n
+    nr = h_T.shape[1] - n
     nsv = min(3, n)
-    M = o_i.shape[0]
-    # hand-over slots of the points whose neighbours are pending (grown on demand)
-    C = 16
-    h_nodes = np.empty((C, N, S, 13))
-    h_R = np.empty((C, 3, 3))
-    h_inputs = np.empty((C, n))
-    h_T = np.empty((C,) + seed_T.shape)
-    h_dpos = np.empty((C, N, 3))
-    h_dlength = np.empty((C, N))
-    h_Phi = np.empty((C,) + seed_Phi.shape)
-    free = np.arange(C - 1, -1, -1)
-    nfree = C
-    nfree -= 1
-    s0 = free[nfree]
-    h_nodes[s0] = seed_nodes
-    h_R[s0] = seed_R
-    h_inputs[s0] = seed_inputs
-    h_T[s0] = seed_T
-    h_dpos[s0] = seed_dpos
-    h_dlength[s0] = seed_dlength
-    h_Phi[s0] = seed_Phi
-    slot = np.empty(M, dtype=np.int64)
-    slot[0] = s0
-    queue = np.empty(M, dtype=np.int64)
-    queue[0] = 0
-    head, tail, count = 0, 1, 1
+    head, tail, count = ctr[CTR_HEAD], ctr[CTR_TAIL], ctr[CTR_COUNT]
+    nfree, nxt = ctr[CTR_NFREE], ctr[CTR_NEXT]
     # per-point work (the solver's linearisation; the IK LU of the measures)
-    Phi = np.empty(seed_Phi.shape)
+    Phi = np.empty(h_Phi.shape[1:])
     LU = np.empty((nr, nc))
     piv = np.empty(nc, dtype=np.int64)
     Ai = np.empty((nr, nc))
     piv_ik = np.empty(nc, dtype=np.int64)
     position = np.empty(3)
     d = np.zeros(3)
-    valid = np.ones(1, dtype=np.int64)
+    valid = np.zeros(1, dtype=np.int64)
     info = np.empty(4)
     tips = np.empty((N, 13))
     R_out = np.empty((3, 3))
@@ -344,40 +326,38 @@ def plane_wavefront(
     scalars = pm_scratch[-1]
     di = (1, 0, -1, 0)
     dj = (0, 1, 0, -1)
+    visited = 0
+    status = PW_DONE
     while head < tail:
         prow = queue[head]
-        head += 1
         ps = slot[prow]
         pi, pj = o_i[prow], o_j[prow]
         p_sign = o_sign[prow]
         p_svmin = _nanmin_row(o_sv[prow])
-        for k in range(4):
-            i, j = pi + di[k], pj + dj[k]
+        while nxt < 4:
+            i, j = pi + di[nxt], pj + dj[nxt]
             if seen[i + G, j + G] >= 0:
+                nxt += 1
                 continue
+            if visited >= budget:
+                status = PW_PAUSED
+                break
+            x, y = i * h, j * h
+            outside = x * x + y * y > r2
+            if not outside and nfree == 0:
+                status = PW_NEED_SLOTS
+                break
+            nxt += 1
+            visited += 1
             row = count
             count += 1
             seen[i + G, j + G] = row
             o_i[row], o_j[row] = i, j
             o_pdi[row], o_pdj[row] = pi - i, pj - j
-            x, y = i * h, j * h
-            if x * x + y * y > r2:
+            if outside:
                 o_reason[row] = codes[C_GRID_LIMIT]
                 continue
             t0 = _monotonic(clock_id)
-            if nfree == 0:  # more slots
-                C2 = 2 * C
-                h_nodes = _grown(h_nodes, C2)
-                h_R = _grown(h_R, C2)
-                h_inputs = _grown(h_inputs, C2)
-                h_T = _grown(h_T, C2)
-                h_dpos = _grown(h_dpos, C2)
-                h_dlength = _grown(h_dlength, C2)
-                h_Phi = _grown(h_Phi, C2)
-                free = np.empty(C2, dtype=np.int64)  # empty now: the new slots
-                free[:C] = np.arange(C2 - 1, C - 1, -1)
-                nfree = C
-                C = C2
             s = free[nfree - 1]
             nodes, R, inputs = h_nodes[s], h_R[s], h_inputs[s]
             d[0], d[1] = (i - pi) * h, (j - pj) * h
@@ -388,10 +368,9 @@ def plane_wavefront(
             # parent's exact one contracts chord steps by only 0.3-0.8 at 10 mm (by ~1e-3
             # the fresh one), and under load a first chord step diverges
             valid[0] = 0
-            t1 = _monotonic(clock_id)
             K.newton_solve(nodes, position, R, inputs, *ns_const, Phi, LU, piv, valid, info,
                            tips)
-            o_solve[row] = _monotonic(clock_id) - t1 + (t1 - t0)
+            o_solve[row] = _monotonic(clock_id) - t0
             o_iterations[row] = int(info[1])
             njev = int(info[2])
             o_jacobians[row] = njev
@@ -422,8 +401,10 @@ def plane_wavefront(
                 for a in range(nr):
                     for b in range(nc):
                         Jsub[a, b] = Js[a, icol[b]]
-                sg, _ = np.linalg.slogdet(Jsub)
-                sign = int(sg)
+                sign = 0
+                if np.all(np.isfinite(Jsub)):
+                    sg, _ = np.linalg.slogdet(Jsub)
+                    sign = int(sg)
                 if sign == 0:
                     q[:] = np.nan
                     jt[:] = np.nan
@@ -477,7 +458,13 @@ def plane_wavefront(
                 queue[tail] = row
                 tail += 1
             o_seconds[row] = _monotonic(clock_id) - t0
+        if status != PW_DONE:
+            break
         # the parent's neighbours are done: its slot is free again
         free[nfree] = ps
         nfree += 1
-    return count
+        head += 1
+        nxt = 0
+    ctr[CTR_HEAD], ctr[CTR_TAIL], ctr[CTR_COUNT] = head, tail, count
+    ctr[CTR_NFREE], ctr[CTR_NEXT] = nfree, nxt
+    return status
