@@ -397,11 +397,11 @@ def plane_wavefront(
             sign = 0
             if st == PM_IK_SINGULAR:
                 # the reference path takes the sign from slogdet (the condition number is
-                # then beyond 1e14: the point stops here)
+                # then beyond 1e14, and without the LU there is no tangent: the point stops
+                # here)
                 for a in range(nr):
                     for b in range(nc):
                         Jsub[a, b] = Js[a, icol[b]]
-                sign = 0
                 if np.all(np.isfinite(Jsub)):
                     sg, _ = np.linalg.slogdet(Jsub)
                     sign = int(sg)
@@ -426,11 +426,9 @@ def plane_wavefront(
             o_fk_cond[row] = scalars[SC_FK_COND]
             o_sign[row] = sign
             # the checks after convergence, in the reference path's order
-            if st == PM_IK_SINGULAR:
-                reason = C_SINGULAR_CONDITION
-            elif sign != p_sign:
+            if sign != p_sign:
                 reason = C_SINGULAR_DET
-            elif not (scalars[SC_IK_COND] <= max_condition):
+            elif st == PM_IK_SINGULAR or not (scalars[SC_IK_COND] <= max_condition):
                 reason = C_SINGULAR_CONDITION
             elif _nanmin_row(o_sv[row]) < jt_drop_ratio * p_svmin:
                 reason = C_SINGULAR_JT
