@@ -521,7 +521,7 @@ class _Compiled:
             _column_units_of_kind,
         )
 
-        self.K, self.W = K, W
+        self.W = W
         self.robot = robot
         lay = self.lay = robot._layout
         c = self.c = _jac._constants(robot)
@@ -597,12 +597,11 @@ class _Compiled:
         seen = np.full((2 * G + 1, 2 * G + 1), -1, dtype=np.int64)
         seen[seed.i + G, seed.j + G] = 0
         # the hand-over slots (the seed's in slot 0), enlarged when the kernel asks
-        slots = [np.empty((_SLOTS, *np.shape(a))) for a in (
-            hand.nodes, hand.R, hand.inputs, hand.tangent, hand.dpos, hand.dlength,
-            hand.lin.Phi)]
-        for arr, a in zip(slots, (hand.nodes, hand.R, hand.inputs, hand.tangent, hand.dpos,
-                                  hand.dlength, hand.lin.Phi), strict=True):
-            arr[0] = a
+        slots = []
+        for a in (hand.nodes, hand.R, hand.inputs, hand.tangent, hand.dpos, hand.dlength,
+                  hand.lin.Phi):
+            slots.append(np.empty((_SLOTS, *a.shape)))
+            slots[-1][0] = a
         free = np.zeros(_SLOTS, dtype=np.int64)  # the stack of free slots (0 is taken)
         free[:_SLOTS - 1] = np.arange(_SLOTS - 1, 0, -1)
         slot = np.zeros(M, dtype=np.int64)

@@ -387,15 +387,10 @@ def plane_wavefront(
             st = point_measures(nodes, position, R, inputs, tips, *pm_const, R_out, q, jt,
                                 h_Phi[s], Ai, piv_ik, h_T[s], svT, max_strain,
                                 max_stress, h_dpos[s], h_dlength[s], *pm_scratch)
-            if st == PM_FK_SINGULAR or st == PM_TP_SINGULAR or st == PM_BAD_LENGTH:
-                q[:] = np.nan
-                jt[:] = np.nan
-                max_strain[:] = np.nan
-                o_reason[row] = codes[C_SINGULAR_CONDITION]
-                o_seconds[row] = _monotonic(clock_id) - t0
-                continue
-            sign = 0
-            if st == PM_IK_SINGULAR:
+            sign = 0  # stays 0 where the reference path stores no values
+            if st == PM_OK:
+                sign = int(scalars[SC_IK_SIGN])  # from a regular LU: +-1
+            elif st == PM_IK_SINGULAR:
                 # the reference path takes the sign from slogdet (the condition number is
                 # then beyond 1e14, and without the LU there is no tangent: the point stops
                 # here)
@@ -405,15 +400,13 @@ def plane_wavefront(
                 if np.all(np.isfinite(Jsub)):
                     sg, _ = np.linalg.slogdet(Jsub)
                     sign = int(sg)
-                if sign == 0:
-                    q[:] = np.nan
-                    jt[:] = np.nan
-                    max_strain[:] = np.nan
-                    o_reason[row] = codes[C_SINGULAR_CONDITION]
-                    o_seconds[row] = _monotonic(clock_id) - t0
-                    continue
-            else:
-                sign = int(scalars[SC_IK_SIGN])
+            if sign == 0:  # FK or d(pose)/d(inputs) singular, a bad length, det 0
+                q[:] = np.nan
+                jt[:] = np.nan
+                max_strain[:] = np.nan
+                o_reason[row] = codes[C_SINGULAR_CONDITION]
+                o_seconds[row] = _monotonic(clock_id) - t0
+                continue
             # the stored values
             o_jacobians[row] = njev + 1
             o_inputs[row] = inputs
