@@ -16,6 +16,7 @@ import sys
 import numpy as np
 import pytest
 
+# the driver needs no Modbus library, but the GUI's connect still checks for pymodbus
 pytest.importorskip("pymodbus")
 
 WAIT = 60_000

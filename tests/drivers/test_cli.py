@@ -133,7 +133,6 @@ feed_constant = [6000, 1]
 
 
 def test_dryve_run_on_fake_controllers(make_rig, robot, tmp_path, capsys, check_writes):
-    pytest.importorskip("pymodbus")
     rig = make_rig(clock=RealClock(), start_counts=0)
     hw = tmp_path / "rig.toml"
     hw.write_text(HW_REAL)
@@ -151,7 +150,6 @@ def test_dryve_run_on_fake_controllers(make_rig, robot, tmp_path, capsys, check_
 
 
 def test_dryve_run_aborted_exits_1(make_rig, fake_module, tmp_path, capsys):
-    pytest.importorskip("pymodbus")
     rig = make_rig([None, fake_module.Faults(fault_after_setpoints=4), None],
                    clock=RealClock(), start_counts=0)
     hw = tmp_path / "rig.toml"

@@ -22,8 +22,6 @@ from pcmkit.drivers import (
 )
 from pcmkit.drivers.dryve import CW_HALT, CW_QUICK_STOP, DryveDriver, encode_request
 
-pytest.importorskip("pymodbus")
-
 
 def _ready(rig, robot, **kwargs):
     drv = rig.driver(robot, **kwargs)

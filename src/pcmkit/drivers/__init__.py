@@ -1,8 +1,8 @@
 """Drive a robot's actuators: a simulator and the igus dryve D1 controllers.
 
 One interface (:class:`Driver`) with two implementations, :class:`SimDriver` (in-process,
-the default) and :class:`DryveDriver` (three dryve D1 controllers over Modbus TCP; needs the
-``hardware`` extra: ``pip install "pcmkit[hardware]"``). The safety rules live in the base
+the default) and :class:`DryveDriver` (three dryve D1 controllers over Modbus TCP, on the
+standard library's sockets). The safety rules live in the base
 class and hold for both: no target outside the stroke, no speed above max_speed, a
 set-point table is checked whole before anything moves, and a fault, timeout or lost
 connection on any axis stops all axes and says which axis and why. See ``docs/hardware.md``.
@@ -85,7 +85,7 @@ DRIVERS = ("sim", "dryve")
 
 
 def __getattr__(name: str) -> Any:
-    # DryveDriver imports pymodbus (the optional "hardware" extra) only when asked for
+    # the dryve module loads only when asked for: most sessions drive the simulator
     if name == "DryveDriver":
         from .dryve import DryveDriver
 

@@ -233,13 +233,6 @@ def _prepare(args: argparse.Namespace) -> _Plan:
             raise _Usage(f"--log: {args.log!r} is a folder")
         if not os.access(folder if str(folder) else ".", os.W_OK):
             raise _Usage(f"--log: cannot write in {str(folder) or '.'!r}")
-    if args.driver == "dryve":
-        try:
-            from .dryve import gateway_pdu_class
-
-            gateway_pdu_class()
-        except ImportError as exc:
-            raise _Usage(str(exc)) from None
     return _Plan(robot=robot, setpoints=setpoints, hardware=hardware, hosts=hosts)
 
 
@@ -260,12 +253,9 @@ def _parse_hosts(text: str, n: int, name: str) -> list[str]:
 
 
 def _execute(plan: _Plan, args: argparse.Namespace) -> int:
-    import logging
-
     from . import open_driver
     from .base import DriverError
 
-    logging.getLogger("pymodbus").addHandler(logging.NullHandler())  # errors are reported
     driver = open_driver(args.driver, plan.robot, plan.hardware)
     sp = plan.setpoints
     print(f"{args.driver}: {plan.robot.name}, {sp.n_setpoints} set-points over "

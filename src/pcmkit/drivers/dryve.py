@@ -2,9 +2,10 @@
 
 The D1's "Modbus TCP gateway" carries CANopen CiA 402 objects in Modbus function 0x2B with
 MEI type 0x0D: every telegram reads or writes one object (index, sub-index, 1-4 bytes,
-little-endian). The driver writes these telegrams on :mod:`pymodbus` (a custom PDU class,
-:func:`gateway_pdu_class`); pymodbus does the TCP framing, the transaction matching and the
-reply timeouts. See ``docs/hardware.md`` for why pymodbus and not the ``dryve-d1`` package.
+little-endian). The driver frames these telegrams itself on a plain TCP socket
+(:func:`encode_adu`: the MBAP header, then the PDU) and checks every reply (its length,
+transaction id, protocol id, unit id and function code, a Modbus exception reply) before
+decoding it; it needs no Modbus library. See ``docs/hardware.md`` for why.
 
 What the driver sends (CiA 402, profile-position mode 1 and homing mode 6):
 
@@ -30,13 +31,21 @@ The telegram that reads the statusword of a D1 (as in igus's manual):
 '0d 00 00 00 60 41 00 00 00 00 02'
 >>> encode_request(0x607A, 0, value=30000, size=4, signed=True).hex(" ")
 '0d 01 00 00 60 7a 00 00 00 00 04 30 75 00 00'
+
+and the whole frame on the wire, with transaction id 1 and unit id 0:
+
+>>> encode_adu(1, 0, encode_request(0x6041, 0, size=2)).hex(" ")
+'00 01 00 00 00 0d 00 2b 0d 00 00 00 60 41 00 00 00 00 02'
 """
 
 from __future__ import annotations
 
 import concurrent.futures
 import math
+import socket
+import struct
 import threading
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeVar
@@ -64,8 +73,8 @@ __all__ = [
     "DryveDriver",
     "ODObject",
     "decode_response",
+    "encode_adu",
     "encode_request",
-    "gateway_pdu_class",
     "parse_host",
     "state_name",
 ]
@@ -74,6 +83,8 @@ T = TypeVar("T")
 
 GATEWAY_FUNCTION = 0x2B
 GATEWAY_MEI = 0x0D
+MBAP_HEADER_SIZE = 7  # transaction id (2), protocol id (2), length (2), unit id (1)
+MAX_TRANSACTION_ID = 255  # some D1 firmware echoes only the low byte of the transaction id
 
 
 @dataclass(frozen=True)
@@ -187,6 +198,11 @@ def encode_request(index: int, subindex: int, *, size: int, value: int | None = 
     Returns
     -------
     bytes
+
+    Examples
+    --------
+    >>> encode_request(0x6040, 0, size=2, value=0x0F).hex(" ")  # controlword: enable
+    '0d 01 00 00 60 40 00 00 00 00 02 0f 00'
     """
     if not 1 <= size <= 4:
         raise ValueError(f"size must be 1..4 bytes, got {size}")
@@ -228,45 +244,39 @@ def decode_response(pdu: bytes) -> GatewayReply:
                         data=data)
 
 
-_PDU_CLASS: type | None = None
+def encode_adu(transaction_id: int, unit_id: int, payload: bytes) -> bytes:
+    """The Modbus TCP frame of a gateway telegram: MBAP header, function code 0x2B, payload.
 
+    The MBAP header is the transaction id (2 bytes, big-endian), the protocol id 0 (2), the
+    number of bytes that follow it (2: unit id, function code and payload) and the unit id
+    (1).
 
-def gateway_pdu_class() -> type:
-    """The pymodbus PDU class of gateway telegrams (imports pymodbus on first use).
+    Parameters
+    ----------
+    transaction_id : int
+        0-65535; the driver uses 1-255 (:data:`MAX_TRANSACTION_ID`).
+    unit_id : int
+        0-255 (the hardware file's ``unit_id``).
+    payload : bytes
+        The PDU after the function code (:func:`encode_request`), at most 252 bytes.
 
-    Raises
-    ------
-    ImportError
-        pymodbus is not installed (``pip install "pcmkit[hardware]"``).
+    Returns
+    -------
+    bytes
+
+    Examples
+    --------
+    >>> list(encode_adu(0, 0, encode_request(0x6041, 0, size=2)))  # the manual's example
+    [0, 0, 0, 0, 0, 13, 0, 43, 13, 0, 0, 0, 96, 65, 0, 0, 0, 0, 2]
     """
-    global _PDU_CLASS
-    if _PDU_CLASS is not None:
-        return _PDU_CLASS
-    try:
-        from pymodbus.pdu import ModbusPDU
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "the dryve driver needs pymodbus: pip install \"pcmkit[hardware]\""
-        ) from exc
-
-    class GatewayPDU(ModbusPDU):  # type: ignore[misc, valid-type]
-        """Modbus 0x2B / MEI 0x0D telegram (request and reply)."""
-
-        function_code = GATEWAY_FUNCTION
-
-        def __init__(self, payload: bytes = b"", dev_id: int = 0,
-                     transaction_id: int = 0) -> None:
-            super().__init__(dev_id=dev_id, transaction_id=transaction_id)
-            self.payload = bytes(payload)
-
-        def encode(self) -> bytes:
-            return self.payload
-
-        def decode(self, data: bytes) -> None:
-            self.payload = bytes(data)
-
-    _PDU_CLASS = GatewayPDU
-    return GatewayPDU
+    if not 0 <= transaction_id <= 0xFFFF:
+        raise ValueError(f"transaction id must be 0..65535, got {transaction_id}")
+    if not 0 <= unit_id <= 0xFF:
+        raise ValueError(f"unit id must be 0..255, got {unit_id}")
+    if len(payload) > 252:  # a Modbus PDU is at most 253 bytes with its function code
+        raise ValueError(f"payload of {len(payload)} bytes is longer than 252")
+    return struct.pack(">HHHBB", transaction_id, 0, len(payload) + 2, unit_id,
+                       GATEWAY_FUNCTION) + bytes(payload)
 
 
 def parse_host(text: str, default_port: int = 502) -> tuple[str, int]:
@@ -304,17 +314,20 @@ class _CommError(Exception):
 
 
 class _GatewayClient:
-    """One TCP connection to one D1, one request at a time (thread-safe)."""
+    """One TCP connection to one D1, one telegram at a time (thread-safe).
+
+    A telegram is sent whole (:func:`encode_adu`); its reply is read to exactly the length
+    its MBAP header announces, within ``timeout_s`` of sending, and checked before it is
+    decoded. Telegrams are never retried. The next telegram after a lost connection opens a
+    new one; a timeout or a reply that does not fit its request closes the connection too,
+    so that a late or misaligned reply is never taken for the answer to a later telegram.
+    """
 
     def __init__(self, host: str, port: int, unit_id: int, timeout_s: float) -> None:
-        from pymodbus.client import ModbusTcpClient
-
         self.host, self.port, self.unit_id = host, port, unit_id
         self.timeout_s = timeout_s
-        self._pdu = gateway_pdu_class()
-        self._client = ModbusTcpClient(host, port=port, timeout=timeout_s, retries=0,
-                                       reconnect_delay=0.0)
-        self._client.register(self._pdu)
+        self._sock: socket.socket | None = None
+        self._tid = 0
         self._lock = threading.Lock()
 
     @property
@@ -323,50 +336,108 @@ class _GatewayClient:
 
     def connect(self) -> None:
         with self._lock:
-            if not self._client.connect():
+            if not self._open():
                 raise _CommError("connection", f"cannot connect to {self.address}")
 
     def close(self) -> None:
         with self._lock:
-            self._client.close()
+            self._drop()
+
+    def _open(self) -> bool:
+        if self._sock is not None:
+            return True
+        try:
+            sock = socket.create_connection((self.host, self.port), timeout=self.timeout_s)
+        except OSError:
+            return False
+        # one small frame per request, each waiting for its reply: do not hold it back
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._sock = sock
+        return True
+
+    def _drop(self) -> None:
+        sock, self._sock = self._sock, None
+        if sock is not None:
+            try:
+                sock.close()
+            except OSError:  # closing is best effort
+                pass
+
+    def _fail(self, kind: str, text: str) -> _CommError:
+        """Close the connection (its byte stream can no longer be trusted); the error."""
+        self._drop()
+        return _CommError(kind, text)
+
+    def _lost(self, why: str) -> _CommError:
+        return self._fail("connection", f"connection to {self.address} lost ({why})")
+
+    def _garbled(self, what: str) -> _CommError:
+        return self._fail("protocol", f"{self.address}: bad reply: {what}")
+
+    def _recv_exactly(self, sock: socket.socket, n: int, deadline: float, got: bytes = b""
+                      ) -> bytes:
+        """``got`` plus the next ``n`` bytes of the stream, read before ``deadline``."""
+        buf = bytearray(got)
+        want = len(got) + n
+        while len(buf) < want:
+            left = deadline - time.monotonic()
+            try:
+                if left <= 0:
+                    raise TimeoutError
+                sock.settimeout(left)
+                chunk = sock.recv(want - len(buf))
+            except TimeoutError:
+                if buf:
+                    raise self._fail("timeout", f"incomplete reply from {self.address} within "
+                                     f"{self.timeout_s:g} s ({len(buf)} bytes: "
+                                     f"{bytes(buf).hex(' ')})") from None
+                raise self._fail("timeout", f"no reply from {self.address} within "
+                                 f"{self.timeout_s:g} s") from None
+            except OSError as exc:
+                raise self._lost(exc.strerror or str(exc)) from None
+            if not chunk:
+                raise self._lost("closed by the controller" + (" in the middle of a reply"
+                                                               if buf else ""))
+            buf += chunk
+        return bytes(buf)
 
     def _exchange(self, payload: bytes) -> GatewayReply:
-        from pymodbus.exceptions import ConnectionException, ModbusException
-
         with self._lock:
-            # Some D1 firmware echoes only the low byte of the transaction id: keep ids < 256.
-            transaction = getattr(self._client, "transaction", None)
-            if transaction is not None and getattr(transaction, "next_tid", 0) >= 255:
-                transaction.next_tid = 0
-            request = self._pdu(payload, dev_id=self.unit_id)
+            if not self._open():
+                raise _CommError("connection", f"connection to {self.address} lost (cannot "
+                                 "connect)")
+            sock = self._sock
+            assert sock is not None
+            self._tid = self._tid % MAX_TRANSACTION_ID + 1
+            tid = self._tid
+            deadline = time.monotonic() + self.timeout_s
             try:
-                reply = self._client.execute(False, request)
-            except ConnectionException as exc:
-                self._client.close()
-                text = str(exc)
-                why = ("closed by the controller" if "closed" in text
-                       else "cannot connect" if "connect" in text.lower() else text)
-                raise _CommError("connection", f"connection to {self.address} lost ({why})"
-                                 ) from None
-            except ModbusException as exc:
-                text = str(exc)
-                if "No response" in text or "timeout" in text.lower():
-                    raise _CommError("timeout", f"no reply from {self.address} within "
-                                     f"{self.timeout_s:g} s") from None
-                raise _CommError("protocol", f"{self.address}: {text}") from None
+                sock.settimeout(self.timeout_s)
+                sock.sendall(encode_adu(tid, self.unit_id, payload))
+            except TimeoutError:
+                raise self._fail("timeout", f"{self.address} did not take the telegram "
+                                 f"within {self.timeout_s:g} s") from None
             except OSError as exc:
-                self._client.close()
-                raise _CommError("connection", f"connection to {self.address} lost ({exc})"
-                                 ) from None
-        if reply is None:
-            raise _CommError("timeout", f"no reply from {self.address}")
-        if reply.isError():
-            code = getattr(reply, "exception_code", None)
-            raise _CommError("protocol", f"{self.address} refused the telegram (Modbus "
-                             f"exception code {code})")
+                raise self._lost(exc.strerror or str(exc)) from None
+            header = self._recv_exactly(sock, MBAP_HEADER_SIZE, deadline)
+            r_tid, protocol, length, unit = struct.unpack(">HHHB", header)
+            if protocol != 0 or not 2 <= length <= 254:  # 254: unit id + the longest PDU
+                raise self._garbled(f"not a Modbus TCP header: {header.hex(' ')}")
+            frame = self._recv_exactly(sock, length - 1, deadline, header)
+            pdu = frame[MBAP_HEADER_SIZE:]
+            if r_tid != tid:
+                raise self._garbled(f"transaction id {r_tid} in the reply to telegram {tid}")
+            if unit != self.unit_id:
+                raise self._garbled(f"unit id {unit} in the reply, {self.unit_id} asked")
+            if pdu[0] == GATEWAY_FUNCTION | 0x80 and len(pdu) == 2:
+                raise _CommError("protocol", f"{self.address} refused the telegram (Modbus "
+                                 f"exception code {pdu[1]})")
+            if pdu[0] != GATEWAY_FUNCTION:
+                raise self._garbled(f"function code 0x{pdu[0]:02X} in the reply to a 0x2B "
+                                    f"telegram: {frame.hex(' ')}")
         try:
-            return decode_response(reply.payload)
-        except (AttributeError, ValueError) as exc:
+            return decode_response(pdu[1:])
+        except ValueError as exc:
             raise _CommError("protocol", f"{self.address}: bad reply: {exc}") from None
 
     def read(self, obj: ODObject) -> int:
