@@ -1,5 +1,6 @@
-"""Benchmark of start-up costs (issue 3: ``import pcmkit`` < 1 s, first solve in a new process
-< 2 s once the setup command has run and numba's on-disk cache is warm).
+"""Benchmark of start-up costs: ``import pcmkit``, the commands that solve nothing
+(``pcmkit designs``, ``pcmkit show``, ``pcmkit --help``: they do not import numba), and the
+first solve in a new process once the setup command has run and numba's on-disk cache is warm.
 
 Each measurement runs in a fresh Python process, several times (medians printed). The
 baseline measured in the same run is a bare interpreter importing numpy and numba, so the
@@ -17,25 +18,28 @@ import subprocess
 import sys
 import time
 
-SNIPPETS = {
+CLI = [sys.executable, "-m", "pcmkit"]
+
+SNIPPETS: dict[str, str | list[str]] = {
     "python -c 'import numpy, numba' (baseline)": "import numpy, numba",
     "import pcmkit": "import pcmkit",
+    "CLI: pcmkit designs": [*CLI, "designs"],
+    "CLI: pcmkit show keops-delta": [*CLI, "show", "keops-delta"],
+    "CLI: pcmkit --help": [*CLI, "--help"],
+    "CLI: pcmkit workspace --help": [*CLI, "workspace", "--help"],
     "import pcmkit + first FK (keops-delta, Fz = 50 N, cold)": (
         "import pcmkit\n"
         "r = pcmkit.load_design('keops-delta')\n"
         "s = r.forward([0.3, 0.3, 0.3], force=[0, 0, 50])\n"
         "assert s.converged, s.message\n"
     ),
-    "CLI: pcmkit fk keops-delta --inputs 0.3,0.3,0.3 --force 0,0,50": None,
+    "CLI: pcmkit fk keops-delta --inputs 0.3,0.3,0.3 --force 0,0,50": [
+        *CLI, "fk", "keops-delta", "--inputs", "0.3,0.3,0.3", "--force", "0,0,50"],
 }
 
 
-def _run(code: str | None) -> float:
-    if code is None:
-        cmd = [sys.executable, "-m", "pcmkit", "fk", "keops-delta", "--inputs", "0.3,0.3,0.3",
-               "--force", "0,0,50"]
-    else:
-        cmd = [sys.executable, "-c", code]
+def _run(code: str | list[str]) -> float:
+    cmd = code if isinstance(code, list) else [sys.executable, "-c", code]
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t0

@@ -14,6 +14,9 @@ The package follows a one-way data flow: a design file -> a validated, immutable
 
 from __future__ import annotations
 
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from .design import (
     Design,
     DesignError,
@@ -21,9 +24,15 @@ from .design import (
     load_design_file,
     save_design,
 )
-from .robot import Robot
-from .rod.cantilever import RodSolution, solve_rod
 from .solution import RodState, Solution
+
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .rod.cantilever import RodSolution, solve_rod
+
+# Names whose modules import the compiled kernels (numba): loaded on first use, so that
+# commands that solve nothing (pcmkit designs, show, --help) start without numba.
+_LAZY = {"Robot": ".robot", "RodSolution": ".rod.cantilever", "solve_rod": ".rod.cantilever"}
 
 __version__ = "0.1.0"
 
@@ -41,6 +50,22 @@ __all__ = [
     "solve_rod",
     "__version__",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import the solver's names (:class:`Robot`, :func:`solve_rod`) on first use.
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> pcmkit.Robot.__name__
+    'Robot'
+    """
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def load_design(name_or_path, backend: str = "numba", **model_options) -> Robot:
@@ -66,6 +91,7 @@ def load_design(name_or_path, backend: str = "numba", **model_options) -> Robot:
     20
     """
     from .design import load_design as _load
+    from .robot import Robot
 
     design = _load(name_or_path)
     if model_options:

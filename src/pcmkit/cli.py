@@ -334,7 +334,7 @@ def _cmd_designs(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    design = _load(args.design).design
+    design = _load_design(args.design)
     summary = _design_summary(design)
     if args.json:
         _print_json(summary)
@@ -632,6 +632,16 @@ def _load(name_or_path: str) -> Any:
     try:
         return pcmkit.load_design(name_or_path)
     except pcmkit.DesignError as exc:
+        raise UsageError(_one_line(str(exc))) from None
+
+
+def _load_design(name_or_path: str) -> Any:
+    """Load and validate a Design without building a Robot (so numba is not imported)."""
+    from .design import DesignError, load_design
+
+    try:
+        return load_design(name_or_path)
+    except DesignError as exc:
         raise UsageError(_one_line(str(exc))) from None
 
 

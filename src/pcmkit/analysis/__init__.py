@@ -7,32 +7,39 @@ Also trajectories along paths and the model-vs-IMU comparison:
 True
 """
 
-from .compare import Comparison, ComparisonError, ErrorStats, compare_orientation, simulate_imu
-from .ellipsoids import Ellipsoid, motion_ellipsoids
-from .jacobian import Sensitivities, SingularityMeasures, sensitivities, singularity_measures
-from .trajectory import (
-    LimitViolation,
-    PointFailure,
-    Trajectory,
-    check_limits,
-    circle,
-    line,
-    point_to_point,
-    solve_trajectory,
-    time_scale_for_limits,
-    waypoints,
-    workspace_centre,
-)
-from .workspace import (
-    PAPER_LOAD_CASES,
-    STOP_REASONS,
-    LoadCase,
-    WavefrontOptions,
-    axis_range,
-    solve_plane,
-    summary_table,
-    workspace_summary,
-)
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .compare import Comparison, ComparisonError, ErrorStats, compare_orientation, simulate_imu
+    from .ellipsoids import Ellipsoid, motion_ellipsoids
+    from .jacobian import Sensitivities, SingularityMeasures, sensitivities, singularity_measures
+    from .trajectory import (
+        LimitViolation,
+        PointFailure,
+        Trajectory,
+        check_limits,
+        circle,
+        line,
+        point_to_point,
+        solve_trajectory,
+        time_scale_for_limits,
+        waypoints,
+        workspace_centre,
+    )
+    from .workspace import (
+        PAPER_LOAD_CASES,
+        STOP_REASONS,
+        LoadCase,
+        WavefrontOptions,
+        axis_range,
+        solve_plane,
+        summary_table,
+        workspace_summary,
+    )
+
 
 __all__ = ["Ellipsoid", "Sensitivities", "SingularityMeasures", "motion_ellipsoids",
            "sensitivities", "singularity_measures"]
@@ -43,5 +50,44 @@ __all__ += ["LimitViolation", "PointFailure", "Trajectory", "check_limits", "cir
             "workspace_centre"]
 __all__ += ["PAPER_LOAD_CASES", "STOP_REASONS", "LoadCase", "WavefrontOptions", "axis_range",
             "solve_plane", "summary_table", "workspace_summary"]
+
+# Each name's module: the analyses import the compiled kernels (numba), so they load on first
+# use and the command-line parser (which imports pcmkit.analysis.cli) starts without numba.
+_LAZY = {name: module for module, names in (
+    (".compare", ("Comparison", "ComparisonError", "ErrorStats", "compare_orientation",
+                  "simulate_imu")),
+    (".ellipsoids", ("Ellipsoid", "motion_ellipsoids")),
+    (".jacobian", ("Sensitivities", "SingularityMeasures", "sensitivities",
+                   "singularity_measures")),
+    (".trajectory", ("LimitViolation", "PointFailure", "Trajectory", "check_limits", "circle",
+                     "line", "point_to_point", "solve_trajectory", "time_scale_for_limits",
+                     "waypoints", "workspace_centre")),
+    (".workspace", ("PAPER_LOAD_CASES", "STOP_REASONS", "LoadCase", "WavefrontOptions",
+                    "axis_range", "solve_plane", "summary_table", "workspace_summary")),
+) for name in names}
+
+
+_SUBMODULES = ("cli", "compare", "ellipsoids", "jacobian", "trajectory", "workspace",
+               "workspace_cli")
+
+
+def __getattr__(name: str) -> Any:
+    """Import an analysis name from its module on first use.
+
+    Examples
+    --------
+    >>> import pcmkit.analysis
+    >>> pcmkit.analysis.motion_ellipsoids.__name__
+    'motion_ellipsoids'
+    """
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    if name in _SUBMODULES:  # pcmkit.analysis.workspace etc. after a bare import of the package
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 # the wavefront itself: pcmkit.analysis.workspace.workspace (not re-exported here, so that
 # the name pcmkit.analysis.workspace keeps meaning the module)
