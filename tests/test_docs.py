@@ -149,3 +149,54 @@ def test_every_design_field_is_documented():
     missing = [f"{m.__name__}.{name}" for m in models for name in m.model_fields
                if f"`{name}`" not in text and f"[{name}" not in text]
     assert not missing, f"fields not in docs/design-files.md: {missing}"
+
+
+# "docs/model.md section 2.3", "docs/model.md sections 2.3 and 3", across a comment's line break
+_NUMBER = r"\d+(?:\.\d+)*"
+_CITATION = re.compile(rf"docs/model\.md[\s#]+sections?[\s#]+({_NUMBER}(?:(?:[\s#]*,[\s#]*|"
+                       rf"[\s#]+and[\s#]+){_NUMBER})*)")
+# this file names the form it rejects; the kernels' module docstring still says "MODEL.md eq. 14"
+# (docs/model.md section 2.1) and is edited together with the kernels
+_BARE_MODEL_MD_ALLOWED = {"tests/test_docs.py", "src/pcmkit/rod/_kernels.py"}
+
+
+def _model_sections() -> set[str]:
+    headings = re.findall(rf"^#{{2,4}} ({_NUMBER})\.? ", (DOCS / "model.md").read_text(), re.M)
+    return set(headings)
+
+
+def _cited_sections(text: str) -> list[str]:
+    return [n for group in _CITATION.findall(text) for n in re.findall(_NUMBER, group)]
+
+
+def _citing_files() -> list[pathlib.Path]:
+    files = [ROOT / "README.md", *DOCS.rglob("*.md")]
+    for folder in ("src", "tests", "benchmarks"):
+        files += [p for p in (ROOT / folder).rglob("*") if p.suffix in (".py", ".toml", ".md")]
+    return files
+
+
+def test_citation_parser_reads_every_form():
+    assert _cited_sections("(docs/model.md sections\n# 2.3 and 3;") == ["2.3", "3"]
+    assert _cited_sections("docs/model.md section 2.1, docs/model.md sections 1, 4") == [
+        "2.1", "1", "4"]
+    assert "9.9" not in _model_sections()
+
+
+def test_every_model_citation_names_a_section_of_docs_model_md():
+    sections = _model_sections()
+    assert {"1", "2", "2.1", "2.3", "3"} <= sections
+    cited: dict[str, list[str]] = {}
+    for path in _citing_files():
+        for number in _cited_sections(path.read_text()):
+            cited.setdefault(number, []).append(str(path.relative_to(ROOT)))
+    assert "2.3" in cited and "3" in cited        # the built-in designs cite these
+    missing = {n: files for n, files in cited.items() if n not in sections}
+    assert not missing, f"citations of sections that docs/model.md does not have: {missing}"
+
+
+def test_model_notes_are_cited_in_the_repository_not_outside_it():
+    bare = [str(path.relative_to(ROOT)) for path in _citing_files()
+            if "MODEL.md" in path.read_text()
+            and str(path.relative_to(ROOT)) not in _BARE_MODEL_MD_ALLOWED]
+    assert not bare, f"cite docs/model.md (with a section), not MODEL.md: {bare}"

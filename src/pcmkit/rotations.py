@@ -135,7 +135,7 @@ def rotation_vector_from_matrix(R: ArrayLike) -> NDArray[np.float64]:
 
 
 def parasitic_angle(q: ArrayLike) -> float:
-    """Rotation angle about the Euler axis, 2 acos(|e0|), in rad (MODEL.md section 2).
+    """Rotation angle about the Euler axis, 2 acos(|e0|), in rad (docs/model.md section 1).
 
     Examples
     --------

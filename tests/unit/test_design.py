@@ -1,5 +1,5 @@
-"""Tests of the design layer: built-in designs, Delta geometry (MODEL.md 2.3/3), TOML round trip,
-and the error messages for bad design files."""
+"""Tests of the design layer: built-in designs, Delta geometry (docs/model.md sections 2.3 and
+3), TOML round trip, and the error messages for bad design files."""
 
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ AZIMUTHS = np.radians([0.0, 120.0, 240.0])
 
 
 def frame(az: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """MODEL.md section 3: e_r, e_t, e_z (paper frame, z down)."""
+    """docs/model.md section 2.3: e_r, e_t, e_z (paper frame, z down)."""
     return (
         np.array([math.cos(az), math.sin(az), 0.0]),
         np.array([-math.sin(az), math.cos(az), 0.0]),
@@ -138,7 +138,7 @@ def test_nitinol_and_section_of_delta():
 
 
 # ----------------------------------------------------------------------------------------------
-# geometry (MODEL.md sections 2.3 and 3, computed independently here)
+# geometry (docs/model.md sections 2.3 and 3, computed independently here)
 # ----------------------------------------------------------------------------------------------
 
 
@@ -594,7 +594,7 @@ section = "r1"
 """
     design = loads_design(minimal, "mini.toml")
     full = load_builtin("keops-delta")
-    # the shorthand's defaults are MODEL.md's values: same geometry as the builtin file
+    # the shorthand's defaults are the values of docs/model.md section 3, as in the builtin file
     assert design.actuators == full.actuators
     assert [dataclasses.replace(r, material=full.rods[0].material) for r in design.rods] == list(
         full.rods

@@ -454,7 +454,7 @@ def _bounds_of(loc: Sequence[int | str]) -> tuple[int, int] | None:
 # building the Design
 # ----------------------------------------------------------------------------------------------
 
-#: Defaults of the ``[delta]`` shorthand per family (MODEL.md section 3; SI units, except the
+#: Defaults of the ``[delta]`` shorthand per family (docs/model.md section 3; SI units, except the
 #: ``_deg`` fields). ``max_speed`` = 0.1 m/s is the paper's test speed; ``max_acceleration``
 #: (1 m/s^2, and 0.4 rad/s / 4 rad/s^2 for the 0.25 m rotary arm, i.e. the same clamp speed and
 #: acceleration) is an assumption.
@@ -694,7 +694,7 @@ def _reference(
 def expand_delta(
     delta: Mapping[str, Any], materials: Mapping[str, Material], sections: Mapping[str, Section]
 ) -> tuple[tuple[Actuator, ...], tuple[RodSpec, ...]]:
-    """Expand the ``[delta]`` shorthand into actuators and rods (MODEL.md sections 2.3 and 3).
+    """Expand the ``[delta]`` shorthand into actuators and rods (docs/model.md sections 2.3 and 3).
 
     Paper frame, z DOWN: ``e_r = (cos az, sin az, 0)``, ``e_t = (-sin az, cos az, 0)``,
     ``e_z = (0, 0, 1)`` for each azimuth ``az`` of ``azimuths_deg``. Clamp centre ``a``:
