@@ -445,8 +445,11 @@ def _cmd_jacobian(args: argparse.Namespace) -> int:
 
 def _cmd_ellipsoids(args: argparse.Namespace) -> int:
     """``pcmkit ellipsoids``: motion ellipsoids at a converged pose, optionally plotted."""
+    from ._extras import missing_extra
     from .analysis import motion_ellipsoids, sensitivities
 
+    if args.plot and (message := missing_extra("--plot", "matplotlib")):
+        raise UsageError(message)
     robot, sol = _pose_solution(args)
     if not sol.converged:
         return _report_solution(robot, sol, args.json, "solve")

@@ -663,10 +663,11 @@ def add_reproduce_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Handler of ``pcmkit reproduce``: 0 on success, 2 on a missing extra or bad argument."""
-    missing = [m for m in ("xarray", "h5netcdf", "matplotlib") if not _importable(m)]
-    if missing:
-        print(f"pcmkit reproduce: needs {', '.join(missing)} "
-              '(pip install "pcmkit[workspace,plot]")', file=sys.stderr)
+    from ._extras import missing_extra
+
+    if message := missing_extra("pcmkit reproduce", "xarray", "h5netcdf", "h5py",
+                                "matplotlib"):
+        print(f"pcmkit: error: {message}", file=sys.stderr)
         return 2
     if args.jobs is not None and args.jobs < 1:
         print(f"pcmkit reproduce: --jobs must be >= 1, got {args.jobs}", file=sys.stderr)
@@ -679,12 +680,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         return 2
     print(f"report: {rec.report}")
     return 0
-
-
-def _importable(module: str) -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec(module) is not None
 
 
 def main(argv: Sequence[str] | None = None) -> int:

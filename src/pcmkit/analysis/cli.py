@@ -250,11 +250,10 @@ def _plot_output(path: str | None, *others: tuple[str, str | None]) -> Path | No
     if fmt not in FIGURE_FORMATS:
         raise core.UsageError(f"--plot: unknown figure format {out.suffix or '(none)'!r}; use "
                               f"one of .{', .'.join(FIGURE_FORMATS)}")
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise core.UsageError("--plot needs matplotlib: pip install 'pcmkit[analysis]'") \
-            from None
+    from .._extras import missing_extra
+
+    if message := missing_extra("--plot", "matplotlib"):
+        raise core.UsageError(message)
     return out
 
 

@@ -232,21 +232,21 @@ def _progress_bar(disabled: bool):
     return update, close
 
 
-def _require(*modules: str) -> None:
-    import importlib.util
+def _require(what: str, *modules: str) -> None:
+    from .._extras import missing_extra
 
-    missing = [m for m in modules if importlib.util.find_spec(m) is None]
-    if missing:
-        extra = "plot" if missing == ["matplotlib"] else "workspace"
-        raise _usage_error(f"this command needs {', '.join(missing)}: pip install "
-                           f"'pcmkit[{extra}]'")
+    if message := missing_extra(what, *modules):
+        raise _usage_error(message)
 
 
 def cmd_workspace(args: argparse.Namespace) -> int:
     """``pcmkit workspace``: compute a workspace map and write it (see module docstring)."""
     from ..cli import _api, _load, _print_json
 
-    _require("xarray", "h5netcdf", "h5py")
+    _require("pcmkit workspace", "xarray", "h5netcdf", "h5py")
+    if args.points is not None:
+        _require("--points", "pandas",
+                 *(["pyarrow"] if Path(args.points).suffix.lower() == ".parquet" else []))
     from . import workspace as ws
 
     robot = _load(args.design)
@@ -339,8 +339,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 
 def cmd_workspace_plot(args: argparse.Namespace) -> int:
     """``pcmkit workspace-plot``: draw a workspace file (see module docstring)."""
-    _require("xarray", "h5netcdf", "h5py")
-    _require("matplotlib")
+    _require("pcmkit workspace-plot", "xarray", "h5netcdf", "h5py", "matplotlib")
     from ..io.results import read_netcdf
     from ..plot.workspace import plot_load_cases, plot_planes, plot_workspace
 

@@ -34,6 +34,11 @@ def add_gui_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentP
 
 def gui_command(args: argparse.Namespace) -> int:
     """Run the GUI server; 0 after Ctrl-C, 2 on a bad design or a missing extra."""
+    from .._extras import missing_extra
+
+    if message := missing_extra("pcmkit gui", "dash", "plotly"):
+        print(f"pcmkit: error: {message}", file=sys.stderr)
+        return 2
     try:
         from .app import create_app
     except ImportError as exc:

@@ -38,7 +38,7 @@ def _figure(width: float, height: float) -> Figure:
     try:
         from matplotlib.figure import Figure
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError("plots need matplotlib: pip install 'pcmkit[analysis]'") from exc
+        raise ImportError('plots need matplotlib: pip install "pcmkit[plot]"') from exc
     return Figure(figsize=(width, height), layout="constrained")
 
 
