@@ -62,12 +62,12 @@ def main() -> None:
     none = np.zeros((1, 1))
 
     def ev(mode, steps, Jm):
-        return K._eval_into(
-            nodes, inputs, p, R, mode, lay.kind, lay.rod_input, lay.origin, lay.direction,
-            lay.normal, lay.arm, lay.rod_length, lay.base_q, lay.n_steps, steps, lay.prm,
-            lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
-            comp.force, comp.moment, lay.Ls, n, S, res, defects, Jm, Phi, tips, pos, dpos,
-            length, dlength, out)
+        frame = (lay.kind, lay.rod_input, lay.origin, lay.direction, lay.normal, lay.arm,
+                 lay.rod_length, lay.base_q)
+        rods = (lay.n_steps, steps, lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced,
+                lay.attach, lay.attach_R, lay.Ls, n, S)
+        return K._eval_into(nodes, inputs, p, R, mode, frame, rods, comp.force, comp.moment,
+                            res, defects, Jm, Phi, tips, pos, dpos, length, dlength, out)
 
     ev(K.MODE_FRESH, lay.n_steps, J)
     A = np.ascontiguousarray(J[:, comp.icol] * comp.units[comp.icol])

@@ -35,6 +35,10 @@ import math
 import numpy as np
 from numba import njit
 
+from . import _compile_notice
+
+_compile_notice.install()  # a line on stderr while numba compiles these kernels
+
 N_STATE = 13
 N_XI = 12
 N_PRM = 10
@@ -51,6 +55,33 @@ FREE_TWIST = 2
 
 _JIT = {"cache": True, "nogil": True, "error_model": "numpy",
         "fastmath": {"nsz", "arcp", "contract", "afn", "reassoc"}}
+
+
+# ----------------------------------------------------------------------------- copies
+# Explicit loops instead of slice assignment (a[:] = b): numba compiles a broadcasting
+# setitem with a shape-mismatch error path for each array rank, ~1.5 s of compile time each.
+@njit(**_JIT)
+def _copy1(dst, src):
+    """dst[:] = src for 1-D arrays of equal length."""
+    for a in range(src.shape[0]):
+        dst[a] = src[a]
+
+
+@njit(**_JIT)
+def _copy2(dst, src):
+    """dst[:, :] = src for 2-D arrays of equal shape."""
+    for a in range(src.shape[0]):
+        for b in range(src.shape[1]):
+            dst[a, b] = src[a, b]
+
+
+@njit(**_JIT)
+def _copy3(dst, src):
+    """dst[:, :, :] = src for 3-D arrays of equal shape."""
+    for a in range(src.shape[0]):
+        for b in range(src.shape[1]):
+            for c in range(src.shape[2]):
+                dst[a, b, c] = src[a, b, c]
 
 
 # ----------------------------------------------------------------------------- small algebra
@@ -860,8 +891,9 @@ def integrate(y0, length, nsteps, prm, traj):
         for r in range(N_STATE):
             traj[0, r] = Y[r, 0]
         W, off, nbk, nb = _batch_pack(Y, hs, P)
+        one = np.int64(1)  # not a literal: the solver's compiled _batch_run, not a copy
         for i in range(nsteps):
-            _batch_run(W, nbk, nb, 1)  # one step, the same arithmetic
+            _batch_run(W, nbk, nb, one)  # one step, the same arithmetic
             _batch_unpack(W, off, Y)
             for r in range(N_STATE):
                 traj[i + 1, r] = Y[r, 0]
@@ -1025,9 +1057,10 @@ def _rigid_rotation_columns(y0, y1, Phi):
     """Phi[:, 3:6] (body rotation of a segment's start) from its dn and dm columns, for
     f = 0 (see _transition_ws). Scalar registers, no allocation."""
     (_, A00, A01, A02, A10, A11, A12, A20, A21, A22) = _rot(y0[3], y0[4], y0[5], y0[6])
-    _rigid_rotation_column(y0, y1, Phi, 3, A00, A10, A20)
-    _rigid_rotation_column(y0, y1, Phi, 4, A01, A11, A21)
-    _rigid_rotation_column(y0, y1, Phi, 5, A02, A12, A22)
+    c = np.int64(3)  # runtime ints: one compiled copy, not one per literal column
+    _rigid_rotation_column(y0, y1, Phi, c, A00, A10, A20)
+    _rigid_rotation_column(y0, y1, Phi, c + 1, A01, A11, A21)
+    _rigid_rotation_column(y0, y1, Phi, c + 2, A02, A12, A22)
 
 
 @njit(**_JIT)
@@ -1246,7 +1279,7 @@ def _tip_rows(tip, p_plat, R_plat, attach, attach_R, joint, reduced, Ls, r, D, E
     m = tip[10:13]
     if reduced:
         if joint == SPHERICAL:
-            _body_moment_rows(R, m, 3, _XY, Ls, r, D)
+            _body_moment_rows(R, m, np.int64(3), _XY, Ls, r, D)
         else:
             _alignment_rows(R, R_plat, attach_R, 3, Ls, r, D, E)
         return
@@ -1271,7 +1304,7 @@ def _tip_rows(tip, p_plat, R_plat, attach, attach_R, joint, reduced, Ls, r, D, E
                 E[3 + a, 3 + c] = JR[a, c] * Ls
     else:
         _alignment_rows(R, R_plat, attach_R, 3, Ls, r, D, E)
-        _body_moment_rows(R, m, 5, _Z, Ls, r, D)
+        _body_moment_rows(R, m, np.int64(5), _Z, Ls, r, D)
 
 
 @njit(**_JIT)
@@ -1307,27 +1340,32 @@ def _rot_log(Rm):
     th = np.arctan2(s, c)
     if s < 1e-12:
         return ax  # theta ~ s: the skew part is the rotation vector to O(theta^3)
-    return ax * (th / s)
+    f = th / s
+    for i in range(3):
+        ax[i] *= f
+    return ax
 
 
 @njit(**_JIT)
 def _left_jacobian_inv(e):
-    """Inverse of the left Jacobian of SO(3) at rotation vector e."""
-    th = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
-    K = np.zeros((3, 3))
-    K[0, 1] = -e[2]
-    K[0, 2] = e[1]
-    K[1, 0] = e[2]
-    K[1, 2] = -e[0]
-    K[2, 0] = -e[1]
-    K[2, 1] = e[0]
+    """Inverse of the left Jacobian of SO(3) at rotation vector e:
+    I - K / 2 + coef K^2 with K = hat(e), K^2 = e e^T - |e|^2 I (scalar loops: no BLAS)."""
+    th2 = e[0] ** 2 + e[1] ** 2 + e[2] ** 2
+    th = np.sqrt(th2)
     if th < 1e-6:
         coef = 1.0 / 12.0
     else:
         coef = (1.0 - th * np.sin(th) / (2.0 * (1.0 - np.cos(th)))) / (th * th)
-    out = -0.5 * K + coef * (K @ K)
+    out = np.empty((3, 3))
     for a in range(3):
-        out[a, a] += 1.0
+        for b in range(3):
+            out[a, b] = coef * (e[a] * e[b] - (th2 if a == b else 0.0)) + (1.0 if a == b else 0.0)
+    out[0, 1] += 0.5 * e[2]
+    out[0, 2] -= 0.5 * e[1]
+    out[1, 0] -= 0.5 * e[2]
+    out[1, 2] += 0.5 * e[0]
+    out[2, 0] += 0.5 * e[1]
+    out[2, 1] -= 0.5 * e[0]
     return out
 
 
@@ -1454,19 +1492,19 @@ def robot_linearize(
                     if mode == MODE_FRESH:
                         # A2's columns 0-5 ([I; 0 | 0]) and, without a length column, 12
                         # (0) are never written by _chain_mm: set them once per rod
-                        A[:, :] = P
-                        A2[:, :] = P
+                        _copy2(A, P)
+                        _copy2(A2, P)
                     c[:] = 0.0
                 else:
                     if mode == MODE_FRESH:
                         _chain_mm(P, A, A2, lc_end)
                         A, A2 = A2, A
                     _chain_mv(P, c, c2)
-                    c[:] = c2
+                    _copy1(c, c2)
                 if k < S - 1:
                     for a in range(N_XI):
                         c[a] += d[a]
-        tips[i] = yend
+        _copy1(tips[i], yend)
         nzi = nz[i]
         zo = z_off[i]
         _tip_rows(yend, pP, R_plat, attach[i], attach_R[i], joint[i], reduced[i], Ls,
@@ -1555,7 +1593,7 @@ def robot_linearize(
         for a in range(6):
             rlin[Nz + a] += eq[a]
     else:
-        rlin[:] = res
+        _copy1(rlin, res)
     return rlin
 
 
@@ -1604,7 +1642,7 @@ def robot_update(nodes, Phi_store, defects_raw_scale, dz, dbase, dlen, Bm, nz, z
                 elif a >= 9:
                     d *= Ls
                 dX2[a] = s + d
-            dX[:] = dX2
+            _copy1(dX, dX2)
             node = nodes[i, k + 1]
             for a in range(3):
                 node[a] += alpha * dX[a]
@@ -1668,8 +1706,9 @@ def rod_shapes(nodes, seg_len, nsteps, prm, outer_radius, Y, strain, curvature):
         for e in range(N_STATE):
             Y[i, 0, e] = nodes[i, 0, e]
     W, off, nbk, nb = _batch_pack(Yb, hb, Pb)
+    one = np.int64(1)  # not a literal: the solver's compiled _batch_run, not a copy
     for s in range(1, nsteps + 1):
-        _batch_run(W, nbk, nb, 1)
+        _batch_run(W, nbk, nb, one)
         _batch_unpack(W, off, Yb)
         for i in range(N):
             for k in range(S):
@@ -1791,32 +1830,41 @@ def lu_solve(LU, piv, b, x):
 
 @njit(**_JIT)
 def _rotation_step(v, R, out):
-    """out = exp(hat(v)) R (Rodrigues)."""
-    th = np.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
+    """out = exp(hat(v)) R (Rodrigues: I + a K + b K^2, K^2 = v v^T - |v|^2 I)."""
+    th2 = v[0] ** 2 + v[1] ** 2 + v[2] ** 2
+    th = np.sqrt(th2)
     if th < 1e-8:
         a = 1.0 - th * th / 6.0
         b = 0.5 - th * th / 24.0
     else:
         a = np.sin(th) / th
         b = (1.0 - np.cos(th)) / (th * th)
-    K = np.zeros((3, 3))
-    K[0, 1] = -v[2]
-    K[0, 2] = v[1]
-    K[1, 0] = v[2]
-    K[1, 2] = -v[0]
-    K[2, 0] = -v[1]
-    K[2, 1] = v[0]
-    E = np.eye(3) + a * K + b * (K @ K)
+    E = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = b * (v[i] * v[j] - (th2 if i == j else 0.0)) + (1.0 if i == j else 0.0)
+    E[0, 1] -= a * v[2]
+    E[0, 2] += a * v[1]
+    E[1, 0] += a * v[2]
+    E[1, 2] -= a * v[0]
+    E[2, 0] -= a * v[1]
+    E[2, 1] += a * v[0]
     _mm(E, R, out)
 
 
 @njit(**_JIT)
-def _eval_into(nodes, inputs, p_plat, R_plat, mode, kind, rod_input, origin, direction, normal,
-               arm, rod_length, base_q, nsteps, jac_steps, prm, Bm, nz, z_off, joint, reduced,
-               attach, attach_R, force, moment, Ls, n_inputs, S, res, defects, J, Phi_store,
-               tips, pos, dpos, length, dlength, out):
+def _eval_into(nodes, inputs, p_plat, R_plat, mode, frame, rods, force, moment, res, defects, J,
+               Phi_store, tips, pos, dpos, length, dlength, out):
     """Base frames + robot_linearize; out[0] = max-norm, out[1] = merit. False if a length
-    is not positive."""
+    is not positive.
+
+    ``frame`` = (kind, rod_input, origin, direction, normal, arm, rod_length, base_q) and
+    ``rods`` = (nsteps, jac_steps, prm, Bm, nz, z_off, joint, reduced, attach, attach_R, Ls,
+    n_inputs, S): the constants of base_frames and robot_linearize.
+    """
+    kind, rod_input, origin, direction, normal, arm, rod_length, base_q = frame
+    (nsteps, jac_steps, prm, Bm, nz, z_off, joint, reduced, attach, attach_R, Ls, n_inputs,
+     S) = rods
     base_frames(inputs, kind, rod_input, origin, direction, normal, arm, rod_length, pos, dpos,
                 length, dlength)
     N = nodes.shape[0]
@@ -1827,8 +1875,11 @@ def _eval_into(nodes, inputs, p_plat, R_plat, mode, kind, rod_input, origin, dir
             nodes[i, 0, a] = pos[i, a]
         for a in range(4):
             nodes[i, 0, 3 + a] = base_q[i, a]
-    seg = length / S
-    dseg = dlength / S
+    seg = np.empty(N)
+    dseg = np.empty(N)
+    for i in range(N):  # scalar loops: an array expression costs compile time
+        seg[i] = length[i] / S
+        dseg[i] = dlength[i] / S
     rlin = robot_linearize(nodes, seg, dseg, nsteps, jac_steps, prm, rod_input, dpos, Bm, nz,
                            z_off, joint, reduced, attach, attach_R, p_plat, R_plat, force,
                            moment, Ls, n_inputs, mode, res, defects, J, Phi_store, tips)
@@ -1933,21 +1984,24 @@ def newton_solve(
     merit = np.inf
     fresh_norm = np.inf
     stalls = 0
+    # the modes as runtime ints: numba compiles a callee once per literal argument value
+    mode_fresh, mode_stored = np.int64(MODE_FRESH), np.int64(MODE_STORED)
+    frame = (kind, rod_input, origin, direction, normal, arm, rod_length, base_q)
+    rods = (nsteps, jac_steps, prm, Bm, nz, z_off, joint, reduced, attach, attach_R, Ls,
+            n_inputs, S)
     while True:
         fresh = need_fresh
         if fresh and njev >= max_fresh:
             info[0], info[1], info[2], info[3] = ST_MAX_JAC, it, njev, norm
             return
         if fresh:
-            ok, rl = _eval_into(nodes, inputs, p_plat, R_plat, MODE_FRESH, kind, rod_input,
-                                origin, direction, normal, arm, rod_length, base_q, nsteps,
-                                jac_steps, prm, Bm, nz, z_off, joint, reduced, attach,
-                                attach_R, force, moment, Ls, n_inputs, S, res, defects, J,
-                                lin_Phi, tips, pos, dpos, length, dlength, out)
+            ok, rl = _eval_into(nodes, inputs, p_plat, R_plat, mode_fresh, frame, rods, force,
+                                moment, res, defects, J, lin_Phi, tips, pos, dpos, length,
+                                dlength, out)
             if not ok:
                 info[0], info[1], info[2], info[3] = ST_BAD_LENGTH, it, njev, np.inf
                 return
-            rlin[:] = rl
+            _copy1(rlin, rl)
             njev += 1
             if out[0] > stall_ratio * fresh_norm:
                 stalls += 1
@@ -1967,15 +2021,13 @@ def newton_solve(
             lin_valid[0] = 1
             norm, merit = out[0], out[1]
         elif not have_ev:
-            ok, rl = _eval_into(nodes, inputs, p_plat, R_plat, MODE_STORED, kind, rod_input,
-                                origin, direction, normal, arm, rod_length, base_q, nsteps,
-                                jac_steps, prm, Bm, nz, z_off, joint, reduced, attach,
-                                attach_R, force, moment, Ls, n_inputs, S, res, defects, dummyJ,
-                                lin_Phi, tips, pos, dpos, length, dlength, out)
+            ok, rl = _eval_into(nodes, inputs, p_plat, R_plat, mode_stored, frame, rods, force,
+                                moment, res, defects, dummyJ, lin_Phi, tips, pos, dpos, length,
+                                dlength, out)
             if not ok:
                 info[0], info[1], info[2], info[3] = ST_BAD_LENGTH, it, njev, np.inf
                 return
-            rlin[:] = rl
+            _copy1(rlin, rl)
             norm, merit = out[0], out[1]
         have_ev = False
         if not np.isfinite(merit):
@@ -1997,7 +2049,7 @@ def newton_solve(
             need_fresh = True
             continue
         if norm < tol and step < step_tol:
-            tips_out[:, :] = tips
+            _copy2(tips_out, tips)
             info[0], info[1], info[2], info[3] = ST_CONVERGED, it, njev, norm
             return
         if it >= max_iterations:
@@ -2019,7 +2071,7 @@ def newton_solve(
         accepted = False
         while True:
             # trial = state + alpha * step
-            trial_nodes[:, :, :] = nodes
+            _copy3(trial_nodes, nodes)
             for a in range(3):
                 trial_p[a] = p_plat[a] + (alpha * full[Nz + a] if solve_kind == 0 else 0.0)
                 rotv[a] = alpha * full[Nz + 3 + a]
@@ -2033,11 +2085,9 @@ def newton_solve(
                 dlen[i] = dlength[i] * dr
             robot_update(trial_nodes, lin_Phi, defects, full[:Nz], dbase, dlen, Bm, nz, z_off,
                          Ls, alpha)
-            ok, rl = _eval_into(trial_nodes, trial_in, trial_p, trial_R, MODE_STORED, kind,
-                                rod_input, origin, direction, normal, arm, rod_length, base_q,
-                                nsteps, jac_steps, prm, Bm, nz, z_off, joint, reduced, attach,
-                                attach_R, force, moment, Ls, n_inputs, S, res_t, defects_t, dummyJ,
-                                lin_Phi, tips_t, pos_t, dpos_t, length_t, dlength_t, out_t)
+            ok, rl = _eval_into(trial_nodes, trial_in, trial_p, trial_R, mode_stored, frame,
+                                rods, force, moment, res_t, defects_t, dummyJ, lin_Phi, tips_t,
+                                pos_t, dpos_t, length_t, dlength_t, out_t)
             if ok and np.isfinite(out_t[1]) and (out_t[1] <= (1.0 - 1e-4 * alpha) * merit
                                                 or out_t[0] < tol):
                 accepted = True
@@ -2051,47 +2101,77 @@ def newton_solve(
         if not accepted:
             need_fresh = True
             continue
-        nodes[:, :, :] = trial_nodes
-        p_plat[:] = trial_p
-        R_plat[:, :] = trial_R
-        inputs[:] = trial_in
+        _copy3(nodes, trial_nodes)
+        _copy1(p_plat, trial_p)
+        _copy2(R_plat, trial_R)
+        _copy1(inputs, trial_in)
         it += 1
         prev_step = alpha * step
         need_fresh = False
         # the trial evaluation is the next chord evaluation
-        res[:] = res_t
-        defects[:, :, :] = defects_t
-        tips[:, :] = tips_t
-        pos[:, :] = pos_t
-        dpos[:, :] = dpos_t
-        length[:] = length_t
-        dlength[:] = dlength_t
-        rlin[:] = rl
+        _copy1(res, res_t)
+        _copy3(defects, defects_t)
+        _copy2(tips, tips_t)
+        _copy2(pos, pos_t)
+        _copy2(dpos, dpos_t)
+        _copy1(length, length_t)
+        _copy1(dlength, dlength_t)
+        _copy1(rlin, rl)
         norm, merit = out_t[0], out_t[1]
         have_ev = True
 
 
-POLAR_ITERATIONS = 8
+POLAR_ITERATIONS = 8  # Newton-Schulz steps from a nearly orthogonal start
 
 
 @njit(**_JIT)
 def _polar(A):
     """The orthogonal polar factor of a 3x3 matrix: Newton-Schulz iterations
-    (A <- 1.5 A - 0.5 A A^T A, quadratic) from a nearly orthogonal A, the SVD otherwise."""
+    (A <- 1.5 A - 0.5 A A^T A, quadratic) from a nearly orthogonal A; from any other
+    non-singular A first the scaled Newton iteration A <- (g A + A^-T / g) / 2 (Higham),
+    which converges from every non-singular start. NaN for a singular A. Scalar loops:
+    no BLAS or LAPACK (each costs seconds of compile time)."""
     Ro = A.copy()
-    for _ in range(POLAR_ITERATIONS):
-        AtA = Ro.T @ Ro
+    AtA = np.empty((3, 3))
+    Inv = np.empty((3, 3))
+    err = np.inf
+    for _ in range(POLAR_ITERATIONS + 40):
+        for a in range(3):
+            for b in range(3):
+                AtA[a, b] = Ro[0, a] * Ro[0, b] + Ro[1, a] * Ro[1, b] + Ro[2, a] * Ro[2, b]
         err = 0.0
         for a in range(3):
             for b in range(3):
                 err = max(err, abs(AtA[a, b] - (1.0 if a == b else 0.0)))
         if err < 1e-15:
             return Ro
-        if err > 0.1:
-            break
-        Ro = 1.5 * Ro - 0.5 * (Ro @ AtA)
-    U, _, Vt = np.linalg.svd(A)
-    return U @ Vt
+        if err > 0.1:  # far from orthogonal: a scaled Newton step
+            if not _small_inverse(Ro, Inv):
+                break
+            nx = 0.0
+            ni = 0.0
+            for a in range(3):
+                for b in range(3):
+                    nx += Ro[a, b] ** 2
+                    ni += Inv[a, b] ** 2
+            g = np.sqrt(np.sqrt(ni / nx))
+            if not np.isfinite(g):
+                break
+            for a in range(3):
+                for b in range(3):
+                    Ro[a, b] = 0.5 * (g * Ro[a, b] + Inv[b, a] / g)
+            continue
+        for a in range(3):
+            for b in range(3):
+                Inv[a, b] = (Ro[a, 0] * AtA[0, b] + Ro[a, 1] * AtA[1, b]
+                             + Ro[a, 2] * AtA[2, b])
+        for a in range(3):
+            for b in range(3):
+                Ro[a, b] = 1.5 * Ro[a, b] - 0.5 * Inv[a, b]
+    if err < 1e-12:
+        return Ro
+    Ro[:, :] = np.nan
+    return Ro
 
 
 @njit(**_JIT)
@@ -2103,7 +2183,7 @@ def solution_summary(R, tips, attach_R, R_out, q_out, joint_tilt):
     # polar factor: Newton-Schulz from a nearly orthogonal R (the solver's products of
     # exponentials drift by ~1e-16 per step), the SVD otherwise
     Ro = _polar(R)
-    R_out[:, :] = Ro
+    _copy2(R_out, Ro)
     t = Ro[0, 0] + Ro[1, 1] + Ro[2, 2]
     if t > max(Ro[0, 0], max(Ro[1, 1], Ro[2, 2])):
         w = 0.5 * np.sqrt(1.0 + t)
@@ -2183,7 +2263,7 @@ def predict_state(w, H, nodes, position, R, inputs):
         for b in range(3):
             A[a, b] = v[o + 3 * a + b]
     o += 9
-    R[:, :] = _polar(A)
+    _copy2(R, _polar(A))
     for j in range(inputs.shape[0]):
         inputs[j] = v[o + j]
 
@@ -2230,7 +2310,7 @@ def extrapolation_weights(cs, c_new, order, min_cos, max_ratio, w):
             break
         pos[npos] = pos[npos - 1] - ln
         npos += 1
-        prev[:] = d
+        _copy1(prev, d)
         prev_l = ln
     if npos < 2:
         return 0

@@ -143,9 +143,10 @@ def point_measures(
     length = np.empty(N)
     # the exact evaluation (base frames set from the inputs: the values the solver's own
     # evaluations left in the converged nodes)
-    ok, _ = K._eval_into(nodes, inputs, p_plat, R_plat, K.MODE_FRESH, kind, rod_input, origin,
-                         direction, normal, arm, rod_length, base_q, nsteps, nsteps, prm, Bm,
-                         nz, z_off, joint, reduced, attach, attach_R, force, moment, Ls, n, S,
+    fresh = np.int64(K.MODE_FRESH)  # a runtime int: the solver's compiled _eval_into
+    frame = (kind, rod_input, origin, direction, normal, arm, rod_length, base_q)
+    rods = (nsteps, nsteps, prm, Bm, nz, z_off, joint, reduced, attach, attach_R, Ls, n, S)
+    ok, _ = K._eval_into(nodes, inputs, p_plat, R_plat, fresh, frame, rods, force, moment,
                          res, defects, J, Phi, tips2, pos, dpos, length, dlength, np.empty(2))
     if not ok:
         return PM_BAD_LENGTH

@@ -174,6 +174,7 @@ def solve_rod(length: float, radius: float | None = None, youngs_modulus: float 
             raise ValueError("self-weight (density) needs a circular radius")
         f = float(density) * area * g
     prm = rod_parameters(EI, GJ, EA, GA, f, model)
+    prm.setflags(write=False)  # read-only as a robot's: the kernels compiled for robots serve
     section = (area, inertia, 2.0 * inertia, r) if radius is not None else None
     return _shoot(L, prm, F, M, f, outer, steps, tol, max_iterations, section)
 
@@ -246,7 +247,9 @@ def _shoot(L, prm, F, M, f, outer, steps, tol, max_iterations, section=None) -> 
     Y = np.empty((1, steps + 1, K.N_STATE))
     strain = np.empty((1, steps + 1))
     curv = np.empty((1, steps + 1, 3))
-    K.rod_shapes(nodes, np.array([L]), steps, prm[None, :], np.array([outer]), Y, strain, curv)
+    outer_radius = np.array([outer])
+    outer_radius.setflags(write=False)  # as a robot's layout: the same compiled rod_shapes
+    K.rod_shapes(nodes, np.array([L]), steps, prm[None, :], outer_radius, Y, strain, curv)
     tangent = np.array([matrix_from_quaternion(q)[:, 2] for q in Y[0, :, 3:7]])
     if section is None:
         vm = np.full(steps + 1, np.nan)
