@@ -16,9 +16,6 @@ import sys
 import numpy as np
 import pytest
 
-# the driver needs no Modbus library, but the GUI's connect still checks for pymodbus
-pytest.importorskip("pymodbus")
-
 WAIT = 60_000
 
 _FAKE = pathlib.Path(__file__).resolve().parents[1] / "drivers" / "fake_d1.py"

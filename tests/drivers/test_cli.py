@@ -77,6 +77,12 @@ def test_sim_point_to_point(setpoints_csv, capsys):
         (["keops-delta", "{sp}", "--log", "{tmp}/nofolder/run.csv"], "--log: folder"),
         (["keops-delta", "{sp}", "--max-tracking-error", "-1"], "must be a positive number"),
         (["keops-delta", "{sp}", "--driver", "ethercat"], "invalid choice: 'ethercat'"),
+        (["keops-delta", "{sp}", "--imu", "{tmp}/nofolder/imu.txt"], "--imu: folder"),
+        (["keops-delta", "{sp}", "--imu", "{tmp}/imu.txt"],
+         "--imu needs the platform pose of a 'pcmkit trajectory' set-point file"),
+        (["keops-delta", "{sp}", "--driver", "dryve", "--hardware", "{hw}", "--hosts",
+          "1.2.3.4,1.2.3.5,1.2.3.6", "--imu", "{tmp}/imu.txt"],
+         "--imu: only with --driver sim"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(args, message, setpoints_csv, tmp_path, capsys):
@@ -165,3 +171,28 @@ def test_dryve_run_aborted_exits_1(make_rig, fake_module, tmp_path, capsys):
     assert "pcmkit: run aborted: axis 2 (guide 2): fault (statusword 0x" in err
     assert "all axes stopped" in err
     assert log.exists()  # the log of the aborted run is kept
+
+
+def test_sim_imu_log_is_the_setpoints_orientation_for_compare(tmp_path, capsys):
+    # a set-point file of pcmkit trajectory (with the platform pose), run on the simulator
+    import pcmkit
+    from pcmkit.analysis import compare_orientation, line, solve_trajectory
+    from pcmkit.analysis.compare import default_mount
+    from pcmkit.io import read_imu, read_setpoints_csv
+
+    robot = pcmkit.load_design("keops-delta")
+    traj = solve_trajectory(robot, line(robot.home_solution().position, "x", 0.02),
+                            rate=50.0)
+    sp = tmp_path / "sp.csv"
+    traj.write_csv(sp)
+    imu = tmp_path / "imu.txt"
+    assert main(["keops-delta", str(sp), "--imu", str(imu)]) == 0
+    assert f"IMU log: {imu}" in capsys.readouterr().out
+    log = read_imu(imu)
+    table = read_setpoints_csv(sp, robot.input_units)
+    assert log.frame == "ENU" and log.update_rate == 100.0
+    assert log.t[0] == 0.0 and log.duration >= table.t[-1] - table.t[0]
+    cmp = compare_orientation(robot, table, log, mount=default_mount(robot))
+    worst = cmp.summary["orientation_error_deg"].max_abs
+    assert worst < 1e-3, worst        # no sensor error: only the log's resampling
+    assert max(table.parasitic_angle) > 0.01 * 3.14159 / 180   # and the platform did rotate

@@ -3,7 +3,8 @@
 ::
 
     pcmkit run DESIGN SETPOINTS.csv [--driver sim|dryve] [--hosts IP1,IP2,IP3]
-               [--hardware FILE] [--log run.csv] [--wait-each] [--max-tracking-error E]
+               [--hardware FILE] [--log run.csv] [--imu IMU.txt] [--wait-each]
+               [--max-tracking-error E]
 
 The command checks everything before anything moves (the design, the set-point file, the
 hardware file, the addresses, the log folder, the limits of every row), then connects,
@@ -11,6 +12,10 @@ enables, references (homes) the axes, moves to the first set-point at half the m
 streams the rest and waits for the last. ``--driver sim`` (the default) runs the same
 sequence on the simulator, as fast as it computes; ``--driver dryve`` needs ``--hardware``
 (the calibration) and the controllers' addresses (``--hosts`` or the hardware file).
+With the simulator, ``--imu`` also writes the log that an IMU lying level on the platform
+would record (MT Manager text-export layout, 100 Hz, from the first set-point to 0.5 s after
+the last): the set-points' platform orientation without sensor error, an input for
+``pcmkit compare`` until a log of the rig exists.
 
 Exit status: 0 the run completed; 1 the run was aborted (a fault, a timeout, a lost
 connection, Ctrl-C: all axes were stopped, the reason is printed); 2 bad arguments or files
@@ -99,6 +104,10 @@ def add_run_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="hardware TOML: per-axis calibration and limits (required for dryve)")
     p.add_argument("--log", metavar="run.csv",
                    help="write commanded and reported positions with timestamps to this CSV")
+    p.add_argument("--imu", metavar="IMU.txt",
+                   help="sim only: also write the log an IMU level on the platform would "
+                   "record (MT Manager text export of the set-points' orientation, 100 Hz), "
+                   "for pcmkit compare")
     p.add_argument("--wait-each", action="store_true",
                    help="reach every set-point before sending the next (point-to-point)")
     p.add_argument("--max-tracking-error", metavar="E", type=_positive("--max-tracking-error"),
@@ -225,15 +234,44 @@ def _prepare(args: argparse.Namespace) -> _Plan:
         raise _Usage(str(exc)) from None
     except SafetyError as exc:
         raise _Usage(f"refused: {exc}") from None
-    if args.log is not None:
-        folder = Path(args.log).parent
+    for option, path in (("--log", args.log), ("--imu", args.imu)):
+        if path is None:
+            continue
+        folder = Path(path).parent
         if str(folder) and not folder.is_dir():
-            raise _Usage(f"--log: folder {str(folder)!r} does not exist")
-        if Path(args.log).is_dir():
-            raise _Usage(f"--log: {args.log!r} is a folder")
+            raise _Usage(f"{option}: folder {str(folder)!r} does not exist")
+        if Path(path).is_dir():
+            raise _Usage(f"{option}: {path!r} is a folder")
         if not os.access(folder if str(folder) else ".", os.W_OK):
-            raise _Usage(f"--log: cannot write in {str(folder) or '.'!r}")
-    return _Plan(robot=robot, setpoints=setpoints, hardware=hardware, hosts=hosts)
+            raise _Usage(f"{option}: cannot write in {str(folder) or '.'!r}")
+    pose = None
+    if args.imu is not None:
+        if args.driver != "sim":
+            raise _Usage("--imu: only with --driver sim (record the rig's IMU with its own "
+                         "software)")
+        from ..io.paths import FileFormatError, read_setpoints_csv
+
+        try:
+            pose = read_setpoints_csv(args.setpoints, robot.input_units)
+        except FileFormatError as exc:
+            raise _Usage(f"--imu needs the platform pose of a 'pcmkit trajectory' set-point "
+                         f"file: {exc}") from None
+    return _Plan(robot=robot, setpoints=setpoints, hardware=hardware, hosts=hosts, pose=pose)
+
+
+# sample rate (Hz) of the simulator's IMU log and its length after the last set-point (s)
+_IMU_RATE, _IMU_TAIL = 100.0, 0.5
+
+
+def _write_imu(plan: _Plan, path: str) -> None:
+    """The simulator's IMU log: the set-points' orientation seen by a level sensor."""
+    from ..analysis.compare import default_mount, simulate_imu
+    from ..io.imu import write_mtmanager
+
+    log = simulate_imu(plan.pose, rate=_IMU_RATE, offset=0.0, tail=_IMU_TAIL,
+                       mount=default_mount(plan.robot))
+    write_mtmanager(path, log.t, log.quaternion, update_rate=_IMU_RATE, extra=log.extra,
+                    frame=log.frame)
 
 
 def _parse_hosts(text: str, n: int, name: str) -> list[str]:
@@ -281,7 +319,10 @@ def _execute(plan: _Plan, args: argparse.Namespace) -> int:
     err_text = "n/a" if math.isnan(err) else f"{err:.3g} {'/'.join(units)}"
     final = ", ".join(f"{x:.6g}" for x in (result.final_position
                                             if result.final_position is not None else []))
+    if args.imu is not None:
+        _write_imu(plan, args.imu)
     print(f"run complete: {result.n_setpoints} set-points in {result.duration_s:.3g} s; "
           f"max tracking error {err_text}; final inputs [{final}]"
-          + (f"; log: {result.log_path}" if result.log_path else ""))
+          + (f"; log: {result.log_path}" if result.log_path else "")
+          + (f"; IMU log: {args.imu}" if args.imu else ""))
     return 0

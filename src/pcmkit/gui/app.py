@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import base64
 import dataclasses
-import importlib.util
 import json
 import math
 import pathlib
@@ -909,9 +908,6 @@ def _open(s: Any, robot: Any, kind: str, hosts_text: str) -> tuple[Any, str]:
             raise RuntimeError("upload a hardware TOML file first (the calibration and "
                                "limits of the axes)")
         hosts = _parse_hosts(hosts_text, robot.n_inputs)
-        if importlib.util.find_spec("pymodbus") is None:
-            raise RuntimeError("the dryve D1 driver needs the hardware extra (pymodbus): "
-                               "pip install 'pcmkit[hardware]'")
         drv = open_driver("dryve", robot, s.hardware, hosts=hosts)
         label = (f"dryve D1, {s.hardware_label}: "
                  + ", ".join(f"{h}:{p}" for h, p in drv.addresses))
