@@ -46,9 +46,8 @@ def warmup(verbose: bool = False) -> float:
     from .rod import _kernels as K
 
     work = np.empty(K.sv_work_size(3, 3))
-    for M in (np.eye(3), np.eye(3, 4)[:, :3]):  # the SVD kernels on C-ordered, strided input
-        K.sv_extremes(M, work)
-        K.sv_all(M, work, np.empty(3))
+    K.sv_extremes(np.eye(3), work)  # the singular-value kernels (C-ordered input only)
+    K.sv_all(np.eye(3), work, np.empty(3))
     # the workspace's compiled per-point path (pcmkit.rod._wavefront), strain limit included
     from .analysis.workspace import LoadCase, WavefrontOptions, solve_plane
 

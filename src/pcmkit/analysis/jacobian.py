@@ -339,7 +339,8 @@ def _sv_measures(kern, A: NDArray, work: NDArray) -> tuple[float, float]:
     """(smallest singular value, 2-norm condition number) of A by ``kern.sv_extremes``
     (``work``: its buffer); the condition number is infinite if A is exactly singular.
     Raises numpy.linalg.LinAlgError, as numpy's SVD, if A has a NaN or infinite entry."""
-    hi, lo = kern.sv_extremes(A, work)
+    # a fresh C-ordered copy: the compiled kernel exists for that layout only
+    hi, lo = kern.sv_extremes(np.array(A, dtype=float, order="C"), work)
     if not lo >= 0.0:  # NaN
         raise np.linalg.LinAlgError("SVD did not converge")
     return lo, (hi / lo if lo > 0.0 else _INF)
@@ -349,7 +350,7 @@ def _sv_all(kern, A: NDArray, work: NDArray) -> NDArray:
     """The min(m, n) singular values of the small matrix A, descending, in a new array
     (``kern.sv_all``); raises numpy.linalg.LinAlgError for a NaN or infinite entry."""
     out = np.empty(min(A.shape))
-    kern.sv_all(A, work, out)
+    kern.sv_all(np.array(A, dtype=float, order="C"), work, out)  # C-ordered, as compiled
     if not out[-1] >= 0.0:
         raise np.linalg.LinAlgError("SVD did not converge")
     return out

@@ -154,7 +154,12 @@ def point_measures(
     for a in range(nr):
         for b in range(nr + n):
             Js[a, b] = J[a, b] * units[b]
-    smax, smin = K.sv_extremes(Js[:, :nr], work)
+    # the singular-value kernels take C-ordered matrices only: one compiled copy each
+    Jfk = np.empty((nr, nr))
+    for a in range(nr):
+        for b in range(nr):
+            Jfk[a, b] = Js[a, b]
+    smax, smin = K.sv_extremes(Jfk, work)
     scalars[SC_FK_MIN] = smin
     scalars[SC_FK_COND] = smax / smin if smin > 0 else np.inf
     for a in range(nr):
@@ -186,7 +191,11 @@ def point_measures(
         scalars[SC_FK_SIGN] = _lu_sign(LU_fk, piv_fk)
     else:
         scalars[SC_FK_SIGN] = 0.0  # not computed
-    K.sv_all(JT, work, svT)
+    JTc = np.empty((3, n))
+    for a in range(3):
+        for b in range(n):
+            JTc[a, b] = JT[a, b]
+    K.sv_all(JTc, work, svT)
     lo = svT[svT.shape[0] - 1]
     scalars[SC_JT_COND] = svT[0] / lo if lo > 0 else np.inf
     # rod strains (and stresses) from the states, as pcmkit.analysis.workspace._max_strain
