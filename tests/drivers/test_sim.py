@@ -211,4 +211,7 @@ def test_unwritable_log_is_an_error_after_the_run(robot, smooth, tmp_path):
                        ) as info:
         drv.run(sp, log=tmp_path / "run.csv")
     assert info.value.kind == "log" and info.value.result.completed
-    assert [p.name for p in tmp_path.iterdir()] == ["run.csv"]  # the temporary file is gone
+    assert "run.csv.partial" in str(info.value)
+    # the rows are kept where they were streamed, one per row of the result's log
+    rows = (tmp_path / "run.csv.partial").read_text().splitlines()
+    assert len(rows) == 1 + len(info.value.result.log.rows)

@@ -29,6 +29,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from .base import (
+    DEFAULT_MAX_LAG_S,
     AxisError,
     AxisLimits,
     Clock,
@@ -41,6 +42,8 @@ from .base import (
     SafetyError,
     VirtualClock,
     axis_limits,
+    default_tracking_limit,
+    partial_log_path,
 )
 from .setpoints import (
     SetPointError,
@@ -56,6 +59,7 @@ if TYPE_CHECKING:
     from ..hardware import HardwareConfig
 
 __all__ = [
+    "DEFAULT_MAX_LAG_S",
     "DRIVERS",
     "AxisError",
     "AxisLimits",
@@ -74,8 +78,10 @@ __all__ = [
     "VirtualClock",
     "axis_limits",
     "check_setpoints",
+    "default_tracking_limit",
     "open_driver",
     "parse_setpoints",
+    "partial_log_path",
     "read_setpoints",
     "setpoints_from_arrays",
 ]

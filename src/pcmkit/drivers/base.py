@@ -61,6 +61,10 @@ if TYPE_CHECKING:
 
 __all__ = [
     "APPROACH_FRACTION",
+    "DEFAULT_MAX_LAG_S",
+    "LOG_FLUSH_INTERVAL_S",
+    "TRACKING_ERROR_STROKE_FRACTION",
+    "TRACKING_ERROR_TIME_S",
     "AxisError",
     "AxisLimits",
     "Clock",
@@ -73,6 +77,8 @@ __all__ = [
     "SafetyError",
     "VirtualClock",
     "axis_limits",
+    "default_tracking_limit",
+    "partial_log_path",
 ]
 
 #: Fraction of each axis's max_speed used by moves that are not part of a trajectory
@@ -83,6 +89,16 @@ APPROACH_FRACTION = 0.5
 MIN_SPEED_FRACTION = 0.01
 #: Relative slack on the speed and acceleration checks (rounding of the set-point times).
 LIMIT_RTOL = 1e-9
+#: A streamed run log is flushed to the operating system at least this often (run time, s).
+LOG_FLUSH_INTERVAL_S = 0.1
+#: Default tracking-error limit of an axis: the distance it covers at max_speed in this time
+#: (s) ...
+TRACKING_ERROR_TIME_S = 0.25
+#: ... or this fraction of its stroke, whichever is smaller.
+TRACKING_ERROR_STROKE_FRACTION = 0.05
+#: Default limit on how far a run may fall behind its plan (s): sending a set-point, or
+#: reaching the last one's time, later than this aborts the run.
+DEFAULT_MAX_LAG_S = 1.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -384,6 +400,25 @@ def _input_units(design: Any) -> tuple[str, ...]:
     return tuple("rad" if a.kind == "rotary_arm" else "m" for a in design.actuators)
 
 
+def default_tracking_limit(axes: Sequence[AxisLimits]) -> NDArray[np.float64]:
+    """The default tracking-error limit of each axis, in its unit.
+
+    The smaller of the distance the axis covers at its max_speed in
+    :data:`TRACKING_ERROR_TIME_S` and :data:`TRACKING_ERROR_STROKE_FRACTION` of its stroke:
+    an axis that far from its set-point is not following the plan (a wrong calibration, a
+    stalled or slipping drive, a controller answering from another axis).
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> [round(float(x), 6) for x in default_tracking_limit(
+    ...     axis_limits(pcmkit.load_design("keops-delta")))]
+    [0.025, 0.025, 0.025]
+    """
+    return np.array([min(TRACKING_ERROR_TIME_S * a.max_speed,
+                         TRACKING_ERROR_STROKE_FRACTION * (a.upper - a.lower)) for a in axes])
+
+
 # ---------------------------------------------------------------------------------------------
 # run log and result
 # ---------------------------------------------------------------------------------------------
@@ -399,9 +434,11 @@ class RunLog:
     ``move``, ``abort``), then ``rho_cmd_<i>_<unit>`` (the last commanded target of axis i)
     and ``rho_<i>_<unit>`` (its reported position; empty where it could not be read).
 
-    The file is written at the end (also after an abort): to a temporary file in the same
-    folder, then moved over the target with :func:`os.replace`, so a reader never sees half
-    a log.
+    :meth:`stream` writes the rows to ``<target>.partial`` as they are added (flushed to the
+    operating system at least every :data:`LOG_FLUSH_INTERVAL_S` of run time, and at once
+    for an ``abort`` row), so a run that dies loses nothing flushed; :meth:`close` then
+    moves it over the target with :func:`os.replace`, so the target itself is never half a
+    log. :meth:`write` writes the rows held in memory at once, atomically.
 
     Parameters
     ----------
@@ -420,6 +457,14 @@ class RunLog:
     ['rho_cmd_1_m', 'rho_cmd_2_m', 'rho_1_m', 'rho_2_m']
     >>> len(log.rows)
     1
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> log.stream(folder / "run.csv")
+    >>> log.add("abort", None, None)
+    >>> (folder / "run.csv.partial").read_text().splitlines()[-1].split(",")[4]
+    'abort'
+    >>> log.close().name, sorted(p.name for p in folder.iterdir())
+    ('run.csv', ['run.csv'])
     """
 
     def __init__(self, units: Sequence[str], clock: Clock) -> None:
@@ -428,6 +473,65 @@ class RunLog:
         self.rows: list[list[Any]] = []
         self._t0 = clock.now()
         self._unix0 = time.time()
+        self._fh: Any = None
+        self._target: Path | None = None
+        self._t_flushed = self._t0
+
+    @property
+    def streaming(self) -> bool:
+        """True between :meth:`stream` and :meth:`close`."""
+        return self._fh is not None
+
+    def stream(self, path: str | os.PathLike[str]) -> None:
+        """Start writing the rows to ``<path>.partial`` as they are added.
+
+        The rows added so far are written at once. Raises :class:`OSError` if the file
+        cannot be created (or ``<path>.partial`` exists: the log of an interrupted run is
+        never overwritten).
+
+        Examples
+        --------
+        >>> import pathlib, tempfile
+        >>> folder = pathlib.Path(tempfile.mkdtemp())
+        >>> log = RunLog(["m"], VirtualClock())
+        >>> log.stream(folder / "a.csv")
+        >>> log.streaming, partial_log_path(folder / "a.csv").exists()
+        (True, True)
+        >>> _ = log.close()
+        """
+        target = Path(path)
+        partial = partial_log_path(target)
+        # exclusive: a partial log left by a killed run is data, not a temporary file
+        fh = open(partial, "x", encoding="utf-8", newline="")
+        try:
+            fh.write(self._line(self.header()))
+            for row in self.rows:
+                fh.write(self._line(self._cells(row)))
+            fh.flush()
+        except BaseException:
+            fh.close()
+            partial.unlink(missing_ok=True)
+            raise
+        self._fh, self._target = fh, target
+        self._t_flushed = self.clock.now()
+
+    def close(self) -> Path | None:
+        """Flush, sync and move the streamed log over its target; returns the target.
+
+        Returns None if the log was not being streamed. On an :class:`OSError` the rows stay
+        in ``<target>.partial``.
+        """
+        fh, target = self._fh, self._target
+        if fh is None or target is None:
+            return None
+        self._fh = None
+        try:
+            fh.flush()
+            os.fsync(fh.fileno())
+        finally:
+            fh.close()
+        publish(partial_log_path(target), target)
+        return target
 
     def header(self) -> list[str]:
         """The CSV header row."""
@@ -452,19 +556,29 @@ class RunLog:
         n = len(self.units)
         cmd = [None] * n if commanded is None else [float(x) for x in np.ravel(commanded)]
         rep = [None] * n if reported is None else [float(x) for x in np.ravel(reported)]
-        self.rows.append(
-            [t, self._unix0 + t, t_plan, setpoint, event, *cmd, *rep]
-        )
+        row = [t, self._unix0 + t, t_plan, setpoint, event, *cmd, *rep]
+        self.rows.append(row)
+        if self._fh is not None:
+            self._fh.write(self._line(self._cells(row)))
+            now = t + self._t0
+            if event == "abort" or now - self._t_flushed >= LOG_FLUSH_INTERVAL_S:
+                self._fh.flush()
+                self._t_flushed = now
+
+    @staticmethod
+    def _cells(row: Sequence[Any]) -> list[Any]:
+        return ["" if v is None else (_fmt_float(v) if isinstance(v, float) else v) for v in row]
+
+    @staticmethod
+    def _line(cells: Sequence[Any]) -> str:
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow(cells)
+        return buf.getvalue()
 
     def to_csv_text(self) -> str:
         """The log as CSV text."""
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(self.header())
-        for row in self.rows:
-            w.writerow(["" if v is None else (_fmt_float(v) if isinstance(v, float) else v)
-                        for v in row])
-        return buf.getvalue()
+        return self._line(self.header()) + "".join(self._line(self._cells(r))
+                                                   for r in self.rows)
 
     def write(self, path: str | os.PathLike[str]) -> Path:
         """Write the CSV atomically (temporary file + :func:`os.replace`); returns the path."""
@@ -490,6 +604,18 @@ def _fmt_float(x: float) -> str:
     return repr(float(x))
 
 
+def partial_log_path(path: str | os.PathLike[str]) -> Path:
+    """Where a run log is streamed until the run ends: ``<path>.partial``.
+
+    Examples
+    --------
+    >>> partial_log_path("logs/run.csv").as_posix()
+    'logs/run.csv.partial'
+    """
+    target = Path(path)
+    return target.with_name(target.name + ".partial")
+
+
 @dataclass
 class RunResult:
     """What a run did.
@@ -509,9 +635,16 @@ class RunResult:
     duration_s : float
         Time from the first streamed set-point to the end.
     max_lag_s : float
-        Largest delay of sending a set-point behind its schedule.
+        Largest delay of sending a set-point (or reaching the last one's time) behind its
+        schedule, s.
     log : RunLog
     log_path : Path or None
+    planned_duration_s : float
+        ``t[-1] - t[0]`` of the table.
+    tracking_limit : ndarray or None
+        The tracking-error limit applied to each axis (inf: none).
+    lag_limit_s : float
+        The lag limit applied (inf: none).
     """
 
     completed: bool
@@ -523,6 +656,9 @@ class RunResult:
     max_lag_s: float
     log: RunLog
     log_path: Path | None = None
+    planned_duration_s: float = float("nan")
+    tracking_limit: NDArray[np.float64] | None = None
+    lag_limit_s: float = float("inf")
 
     @property
     def max_tracking_error(self) -> float:
@@ -789,7 +925,8 @@ class Driver(abc.ABC):
         log: str | os.PathLike[str] | None = None,
         on_progress: Callable[[int, int, NDArray[np.float64]], None] | None = None,
         wait_each: bool = False,
-        max_tracking_error: float | None = None,
+        max_tracking_error: float | Sequence[float] | None = None,
+        max_lag_s: float | None = None,
         approach_speed: float | None = None,
     ) -> RunResult:
         """Run a set-point table: check it all, go to its first row, then stream the rest.
@@ -807,15 +944,23 @@ class Driver(abc.ABC):
         setpoints : SetPoints
             From :func:`pcmkit.drivers.read_setpoints`.
         log : path, optional
-            Write the commanded and reported positions to this CSV (atomically, also after an
-            abort).
+            Write the commanded and reported positions to this CSV: streamed to
+            ``<log>.partial`` as the run goes (see :class:`RunLog`), moved over ``log`` when
+            the run ends, also after an abort. A log that cannot be created is refused
+            before anything moves.
         on_progress : callable, optional
             ``on_progress(k, n, reported)`` after set-point k of n was sent (for a GUI).
         wait_each : bool
             Wait until every set-point is reached before sending the next (point-to-point;
             the times then only set the speeds).
-        max_tracking_error : float, optional
-            Abort if an axis is farther than this from its set-point at the set-point's time.
+        max_tracking_error : float or sequence of float, optional
+            Abort if an axis is farther than this (one value, or one per axis) from its
+            set-point at the set-point's time, checked at every set-point. Default:
+            :func:`default_tracking_limit`; ``math.inf`` checks nothing.
+        max_lag_s : float, optional
+            Abort if a set-point is sent (or the last one's time is reached) more than this
+            behind its schedule. Default :data:`DEFAULT_MAX_LAG_S`; ``math.inf`` checks
+            nothing. Not checked with ``wait_each`` (the times then only set the speeds).
         approach_speed : float, optional
             Speed of the move to the first row (default: half of max_speed).
 
@@ -832,6 +977,10 @@ class Driver(abc.ABC):
             was done.
         RunAborted
             :meth:`stop` was called; ``exc.result`` as above.
+        DriverError
+            ``kind="log"``: the log could not be created (nothing moved), or not be moved
+            over its target at the end; ``kind="lag"``: the run fell behind its plan (all
+            axes were stopped).
         """
         from .setpoints import check_setpoints
 
@@ -839,11 +988,26 @@ class Driver(abc.ABC):
         if not self.homed:
             raise DriverError("the axes are not referenced: call home() first", kind="state")
         check_setpoints(setpoints, self.axes)
+        track_limit = self._tracking_limit(max_tracking_error)
+        lag_limit = DEFAULT_MAX_LAG_S if max_lag_s is None else float(max_lag_s)
+        if not lag_limit > 0.0:
+            raise SafetyError(f"max_lag_s must be > 0, got {max_lag_s!r}")
+        if wait_each:
+            lag_limit = math.inf
         self._stop_request.clear()
         n = setpoints.n_setpoints
         rho = setpoints.rho
         t = setpoints.t
         run_log = RunLog(self.units, self.clock)
+        if log is not None:
+            try:
+                run_log.stream(log)
+            except OSError as exc:
+                reason = ("exists: the log of an interrupted run? Rename or delete it"
+                          if isinstance(exc, FileExistsError) else exc.strerror or str(exc))
+                raise DriverError(f"cannot write the log {os.fspath(log)!r} "
+                                  f"({partial_log_path(log)}: {reason}); nothing moved",
+                                  kind="log") from None
         errors = np.full((n, self.n_axes), np.nan)
         commanded = 0
         max_lag = 0.0
@@ -862,11 +1026,13 @@ class Driver(abc.ABC):
             for k in range(1, n):
                 t_send = t_start + (t[k - 1] - t[0])
                 self._wait_until(t_send, run_log, setpoint=k - 1, t_plan=float(t[k - 1]))
-                max_lag = max(max_lag, self.clock.now() - t_send)
                 actual = self._positions_checked()
+                lag = self.clock.now() - t_send
+                max_lag = max(max_lag, lag)
+                self._check_lag(lag, k, lag_limit)
                 if k > 1:
                     errors[k - 1] = actual - rho[k - 1]
-                    self._check_tracking(errors[k - 1], k - 1, max_tracking_error)
+                    self._check_tracking(errors[k - 1], k - 1, track_limit)
                 dt = float(t[k] - t[k - 1])
                 need = np.maximum(np.abs(rho[k] - rho[k - 1]), np.abs(rho[k] - actual)) / dt
                 speeds = self._clip_speeds(need)
@@ -882,8 +1048,14 @@ class Driver(abc.ABC):
                                        setpoint=k, t_plan=float(t[k]))
             if n > 1:
                 last_dt = float(t[-1] - t[-2])
-                self._wait_until(t_start + (t[-1] - t[0]), run_log, setpoint=n - 1,
-                                 t_plan=float(t[-1]))
+                t_end = t_start + (t[-1] - t[0])
+                self._wait_until(t_end, run_log, setpoint=n - 1, t_plan=float(t[-1]))
+                actual = self._positions_checked()
+                lag = self.clock.now() - t_end
+                max_lag = max(max_lag, lag)
+                self._check_lag(lag, n - 1, lag_limit)
+                if not wait_each:
+                    self._check_tracking(actual - rho[-1], n - 1, track_limit)
                 self._wait_reached(rho[-1], 2.0 * last_dt + 5.0, log=run_log, event="settle",
                                    setpoint=n - 1, t_plan=float(t[-1]))
                 final = self._positions_checked()
@@ -894,7 +1066,7 @@ class Driver(abc.ABC):
             if not isinstance(exc, SafetyError):
                 self._abort_all(exc)
             raise
-        except BaseException as exc:  # Ctrl-C, a bug: stop the axes before anything else
+        except BaseException as exc:  # Ctrl-C, a signal, a bug: stop the axes first
             error = exc
             self._halt_best_effort()
             raise
@@ -910,21 +1082,27 @@ class Driver(abc.ABC):
                 duration_s=self.clock.now() - t_start,
                 max_lag_s=max_lag,
                 log=run_log,
+                planned_duration_s=setpoints.duration,
+                tracking_limit=track_limit,
+                lag_limit_s=lag_limit,
             )
             log_error: OSError | None = None
             if log is not None:
                 try:
-                    result.log_path = run_log.write(log)
+                    result.log_path = run_log.close()
                 except OSError as exc:  # never hide the run's own error behind this one
                     log_error = exc
                     if isinstance(error, DriverError):
-                        error.add_note_text(f"the log could not be written ({exc})")
+                        error.add_note_text(f"the log could not be written ({exc}); its rows "
+                                            f"are in {partial_log_path(log)}")
             if isinstance(error, DriverError):
                 error.result = result
+            elif error is not None:
+                error.run_result = result  # type: ignore[attr-defined]
         if log_error is not None:
             failure = DriverError(f"the run completed but the log could not be written to "
-                                  f"{os.fspath(log)!r}: {log_error.strerror or log_error}",
-                                  kind="log")
+                                  f"{os.fspath(log)!r}: {log_error.strerror or log_error} "
+                                  f"(its rows are in {partial_log_path(log)})", kind="log")
             failure.result = result
             raise failure
         return result
@@ -1094,18 +1272,39 @@ class Driver(abc.ABC):
                 )
             self.clock.sleep(self.poll_interval_s)
 
-    def _check_tracking(self, error: NDArray[np.float64], k: int, limit: float | None) -> None:
-        if limit is None:
-            return
-        i = int(np.argmax(np.abs(error)))
-        if abs(error[i]) > limit:
+    def _tracking_limit(self, value: float | Sequence[float] | None) -> NDArray[np.float64]:
+        if value is None:
+            return default_tracking_limit(self.axes)
+        try:
+            limit = np.broadcast_to(np.asarray(value, dtype=float), (self.n_axes,)).copy()
+        except (TypeError, ValueError):
+            raise SafetyError(f"max_tracking_error: expected one number or {self.n_axes}, got "
+                              f"{value!r}") from None
+        if not np.all(limit > 0.0):  # NaN fails too
+            raise SafetyError(f"max_tracking_error must be > 0, got {value!r}")
+        return limit
+
+    def _check_tracking(self, error: NDArray[np.float64], k: int,
+                        limit: NDArray[np.float64]) -> None:
+        over = np.abs(error) > limit
+        if over.any():
+            i = int(np.argmax(np.abs(error) - limit))
             ax = self.axes[i]
             raise AxisError(
                 f"tracking error {error[i]:+.4g} {ax.unit} at set-point {k} exceeds "
-                f"max_tracking_error {limit:g} {ax.unit}",
+                f"max_tracking_error {limit[i]:g} {ax.unit}",
                 axis=i,
                 axis_name=ax.name,
                 kind="not_reached",
+            )
+
+    def _check_lag(self, lag: float, k: int, limit: float) -> None:
+        if lag > limit:
+            raise DriverError(
+                f"the run fell {lag:.3g} s behind its plan at set-point {k} (max_lag_s "
+                f"{limit:g} s): the controllers answer too slowly for the set-point rate; "
+                "lower the rate (pcmkit trajectory --rate) or raise the limit (--max-lag)",
+                kind="lag",
             )
 
     def _abort_all(self, exc: DriverError) -> None:

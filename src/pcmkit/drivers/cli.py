@@ -2,24 +2,30 @@
 
 ::
 
-    pcmkit run DESIGN SETPOINTS.csv [--driver sim|dryve] [--hosts IP1,IP2,IP3]
+    pcmkit run DESIGN SETPOINTS.csv [--driver sim|dryve] [--realtime] [--hosts IP1,IP2,IP3]
                [--hardware FILE] [--log run.csv] [--imu IMU.txt] [--wait-each]
-               [--max-tracking-error E]
+               [--max-tracking-error E] [--max-lag S]
 
 The command checks everything before anything moves (the design, the set-point file, the
-hardware file, the addresses, the log folder, the limits of every row), then connects,
-enables, references (homes) the axes, moves to the first set-point at half the max speed,
-streams the rest and waits for the last. ``--driver sim`` (the default) runs the same
-sequence on the simulator, as fast as it computes; ``--driver dryve`` needs ``--hardware``
-(the calibration) and the controllers' addresses (``--hosts`` or the hardware file).
+hardware file, the addresses, that the log can be written and is none of the inputs, the
+limits of every row), then connects, enables, references (homes) the axes, moves to the
+first set-point at half the max speed, streams the rest and waits for the last.
+``--driver sim`` (the default) runs the same sequence on the simulator, as fast as it
+computes, or (``--realtime``) paced by the wall clock as a hardware run is; ``--driver
+dryve`` needs ``--hardware`` (the calibration) and the controllers' addresses (``--hosts``
+or the hardware file). Every set-point is checked against a tracking-error limit (default
+:func:`~pcmkit.drivers.default_tracking_limit`, from the design's speeds and strokes) and
+the run against a lag limit (default 1 s behind its plan). The log is streamed to
+``LOG.partial`` as the run goes and moved over ``LOG`` when it ends.
 With the simulator, ``--imu`` also writes the log that an IMU lying level on the platform
 would record (MT Manager text-export layout, 100 Hz, from the first set-point to 0.5 s after
 the last): the set-points' platform orientation without sensor error, an input for
 ``pcmkit compare`` until a log of the rig exists.
 
 Exit status: 0 the run completed; 1 the run was aborted (a fault, a timeout, a lost
-connection, Ctrl-C: all axes were stopped, the reason is printed); 2 bad arguments or files
-(one line ``pcmkit: error: ...``, nothing moved).
+connection, a tracking error or lag over its limit, Ctrl-C, SIGTERM or SIGHUP: all axes were
+stopped, the log was written, the reason is printed); 2 bad arguments or files (one line
+``pcmkit: error: ...``, nothing moved).
 
 The main ``pcmkit`` parser registers this command with :func:`add_run_parser`; the handler
 is :func:`cmd_run`. :func:`main` runs the command on its own (for tests).
@@ -41,23 +47,80 @@ run complete: 2 set-points ...
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
-import os
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from .._cliargs import Range
 from .._cliargs import one_line as _one_line
-from .._cliargs import positive as _positive
 
-__all__ = ["add_run_parser", "cmd_run", "main"]
+__all__ = ["LAG_RANGE", "STOP_SIGNALS", "TRACKING_RANGE", "StopSignal", "add_run_parser",
+           "cmd_run", "main", "stop_signals"]
 
 _PROG = "pcmkit"
 
 
+#: --max-tracking-error, m or rad: from a micrometre to a metre (a whole stroke).
+TRACKING_RANGE = Range("--max-tracking-error", 1e-6, 1.0, "m or rad")
+#: --max-lag, s.
+LAG_RANGE = Range("--max-lag", 0.01, 60.0, "s")
+#: Signals that stop a run like Ctrl-C (a service manager, a closed terminal, docker stop).
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP")
+                     if hasattr(signal, name))
+
+
 class _Usage(Exception):
     """A bad argument or file: printed as one line, exit status 2."""
+
+
+class StopSignal(KeyboardInterrupt):
+    """SIGTERM or SIGHUP during a run: handled like Ctrl-C (halt, write the log, exit 1).
+
+    Examples
+    --------
+    >>> str(StopSignal(signal.SIGTERM))
+    'SIGTERM received'
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(f"{signal.Signals(signum).name} received")
+
+
+@contextlib.contextmanager
+def stop_signals() -> Iterator[None]:
+    """Within the block, SIGTERM and SIGHUP raise :class:`StopSignal` (main thread only).
+
+    Only the first signal raises: a second one must not interrupt the halt and the log
+    writing that the first one started. The previous handlers are restored on exit.
+
+    Examples
+    --------
+    >>> with stop_signals():
+    ...     signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+    True
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    fired: list[int] = []
+
+    def handler(signum: int, frame: Any) -> None:
+        if not fired:
+            fired.append(signum)
+            raise StopSignal(signum)
+
+    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 def add_run_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -97,21 +160,31 @@ def add_run_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--driver", choices=("sim", "dryve"), default="sim",
                    help="sim: in-process simulator (default); dryve: igus dryve D1 over "
                    "Modbus TCP")
+    p.add_argument("--realtime", action="store_true",
+                   help="sim: run on the wall clock, paced as a hardware run is (a dry run; "
+                   "default: as fast as it computes)")
     p.add_argument("--hosts", metavar="IP1,IP2,IP3",
                    help="controller addresses, one per axis, in the design's order "
                    "(host or host:port; overrides the hardware file)")
     p.add_argument("--hardware", metavar="FILE",
                    help="hardware TOML: per-axis calibration and limits (required for dryve)")
     p.add_argument("--log", metavar="run.csv",
-                   help="write commanded and reported positions with timestamps to this CSV")
+                   help="write commanded and reported positions with timestamps to this CSV "
+                   "(streamed to run.csv.partial during the run, also kept after an abort)")
     p.add_argument("--imu", metavar="IMU.txt",
                    help="sim only: also write the log an IMU level on the platform would "
                    "record (MT Manager text export of the set-points' orientation, 100 Hz), "
                    "for pcmkit compare")
     p.add_argument("--wait-each", action="store_true",
                    help="reach every set-point before sending the next (point-to-point)")
-    p.add_argument("--max-tracking-error", metavar="E", type=_positive("--max-tracking-error"),
-                   help="abort if an axis is farther than E (m or rad) from its set-point")
+    p.add_argument("--max-tracking-error", metavar="E", type=TRACKING_RANGE,
+                   help="abort if an axis is farther than E (m or rad) from its set-point, "
+                   "checked at every set-point (default per axis: the distance covered at "
+                   "max_speed in 0.25 s or 5 %% of the stroke, the smaller; "
+                   f"{TRACKING_RANGE.text})")
+    p.add_argument("--max-lag", metavar="S", type=LAG_RANGE,
+                   help="abort if the run falls more than S seconds behind its plan "
+                   f"(default 1; {LAG_RANGE.text})")
     p.set_defaults(handler=cmd_run)
     return p
 
@@ -182,10 +255,15 @@ def _prepare(args: argparse.Namespace) -> _Plan:
     from .setpoints import SetPointError, check_setpoints, read_setpoints
     from .sim import SIM_DEFAULT_ACCELERATION, SIM_DEFAULT_SPEED
 
+    if not str(args.design).strip():
+        raise _Usage("DESIGN: empty; give a built-in design name (pcmkit designs) or a TOML "
+                     "file path")
     try:
         robot = pcmkit.load_design(args.design)
     except pcmkit.DesignError as exc:
         raise _Usage(str(exc)) from None
+    if args.realtime and args.driver != "sim":
+        raise _Usage("--realtime: only with --driver sim (a hardware run is always real time)")
     try:
         setpoints = read_setpoints(args.setpoints, robot)
     except SetPointError as exc:
@@ -234,16 +312,7 @@ def _prepare(args: argparse.Namespace) -> _Plan:
         raise _Usage(str(exc)) from None
     except SafetyError as exc:
         raise _Usage(f"refused: {exc}") from None
-    for option, path in (("--log", args.log), ("--imu", args.imu)):
-        if path is None:
-            continue
-        folder = Path(path).parent
-        if str(folder) and not folder.is_dir():
-            raise _Usage(f"{option}: folder {str(folder)!r} does not exist")
-        if Path(path).is_dir():
-            raise _Usage(f"{option}: {path!r} is a folder")
-        if not os.access(folder if str(folder) else ".", os.W_OK):
-            raise _Usage(f"{option}: cannot write in {str(folder) or '.'!r}")
+    _check_outputs(args)
     pose = None
     if args.imu is not None:
         if args.driver != "sim":
@@ -257,6 +326,36 @@ def _prepare(args: argparse.Namespace) -> _Plan:
             raise _Usage(f"--imu needs the platform pose of a 'pcmkit trajectory' set-point "
                          f"file: {exc}") from None
     return _Plan(robot=robot, setpoints=setpoints, hardware=hardware, hosts=hosts, pose=pose)
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """--log and --imu: writable, none of the inputs, not each other (before anything moves)."""
+    from .._files import output_problem, same_file
+    from .base import partial_log_path
+
+    inputs = [("SETPOINTS.csv", args.setpoints), ("--hardware", args.hardware)]
+    if Path(args.design).suffix.lower() == ".toml" or Path(args.design).exists():
+        inputs.append(("DESIGN", args.design))
+    outputs = [("--log", args.log), ("--imu", args.imu)]
+    if args.log is not None:
+        outputs.append(("--log", str(partial_log_path(args.log))))
+    for option, path in outputs:
+        if path is None:
+            continue
+        problem = output_problem(path)
+        if problem:
+            raise _Usage(f"{option}: {problem}")
+        for what, other in inputs:
+            if other is not None and same_file(path, other):
+                raise _Usage(f"{option}: {path!r} is also the input {what}: refusing to "
+                             "overwrite it")
+    if args.log is not None:
+        partial = partial_log_path(args.log)
+        if partial.exists():
+            raise _Usage(f"--log: {str(partial)!r} exists (the log of an interrupted run?): "
+                         "rename or delete it")
+        if args.imu is not None and same_file(args.log, args.imu):
+            raise _Usage(f"--imu: {args.imu!r} is also --log")
 
 
 # sample rate (Hz) of the simulator's IMU log and its length after the last set-point (s)
@@ -275,6 +374,8 @@ def _write_imu(plan: _Plan, path: str) -> None:
 
 
 def _parse_hosts(text: str, n: int, name: str) -> list[str]:
+    from .dryve import parse_host
+
     items = [s.strip() for s in text.split(",")]
     if len(items) != n:
         raise _Usage(f"--hosts: expected {n} addresses (one per axis of {name}), got "
@@ -282,6 +383,10 @@ def _parse_hosts(text: str, n: int, name: str) -> list[str]:
     for k, item in enumerate(items, start=1):
         if not item:
             raise _Usage(f"--hosts: address {k} is empty in {text!r}")
+        try:
+            parse_host(item)
+        except ValueError as exc:
+            raise _Usage(f"--hosts: address {k}: {exc}") from None
     return items
 
 
@@ -294,35 +399,55 @@ def _execute(plan: _Plan, args: argparse.Namespace) -> int:
     from . import open_driver
     from .base import DriverError
 
-    driver = open_driver(args.driver, plan.robot, plan.hardware)
+    options = {"realtime": True} if args.realtime else {}
+    driver = open_driver(args.driver, plan.robot, plan.hardware, **options)
     sp = plan.setpoints
+    pace = " in real time" if args.driver == "dryve" or args.realtime else ""
     print(f"{args.driver}: {plan.robot.name}, {sp.n_setpoints} set-points over "
-          f"{sp.duration:g} s from {sp.source}", file=sys.stderr)
+          f"{sp.duration:g} s from {sp.source}{pace}", file=sys.stderr)
     try:
-        with driver:
+        with stop_signals(), driver:
             driver.enable()
             driver.home(move_to_home=False)
             result = driver.run(sp, log=args.log, wait_each=args.wait_each,
-                                max_tracking_error=args.max_tracking_error)
+                                max_tracking_error=args.max_tracking_error,
+                                max_lag_s=args.max_lag)
     except DriverError as exc:
         print(f"{_PROG}: run aborted: {_one_line(str(exc))}", file=sys.stderr)
-        partial = exc.result
-        if partial is not None:
-            print(f"  {partial.commanded} of {partial.n_setpoints} set-points sent"
-                  + (f"; log: {partial.log_path}" if partial.log_path else ""), file=sys.stderr)
+        _print_partial(exc.result, args.log)
         return 1
-    except KeyboardInterrupt:
-        print(f"{_PROG}: run aborted: interrupted (stop sent to all axes)", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        why = str(exc) if isinstance(exc, StopSignal) else "interrupted"
+        print(f"{_PROG}: run aborted: {why} (stop sent to all axes)", file=sys.stderr)
+        _print_partial(getattr(exc, "run_result", None), args.log)
         return 1
-    units = sorted(set(driver.units))
+    units = "/".join(sorted(set(driver.units)))
     err = result.max_tracking_error
-    err_text = "n/a" if math.isnan(err) else f"{err:.3g} {'/'.join(units)}"
+    err_text = "n/a" if math.isnan(err) else f"{err:.3g} {units}"
     final = ", ".join(f"{x:.6g}" for x in (result.final_position
                                             if result.final_position is not None else []))
     if args.imu is not None:
         _write_imu(plan, args.imu)
-    print(f"run complete: {result.n_setpoints} set-points in {result.duration_s:.3g} s; "
+    print(f"run complete: {result.n_setpoints} set-points in {result.duration_s:.3g} s "
+          f"(plan {result.planned_duration_s:.3g} s, max lag {result.max_lag_s:.3g} s); "
           f"max tracking error {err_text}; final inputs [{final}]"
           + (f"; log: {result.log_path}" if result.log_path else "")
           + (f"; IMU log: {args.imu}" if args.imu else ""))
     return 0
+
+
+def _print_partial(result: Any, log: str | None) -> None:
+    """What an aborted run did: set-points sent, lag, where its log is."""
+    from .base import partial_log_path
+
+    if result is None:
+        if log is not None and partial_log_path(log).exists():
+            print(f"  log so far: {partial_log_path(log)}", file=sys.stderr)
+        return
+    where = ""
+    if result.log_path:
+        where = f"; log: {result.log_path}"
+    elif log is not None and partial_log_path(log).exists():
+        where = f"; log so far: {partial_log_path(log)}"
+    print(f"  {result.commanded} of {result.n_setpoints} set-points sent, max lag "
+          f"{result.max_lag_s:.3g} s{where}", file=sys.stderr)

@@ -286,13 +286,23 @@ def parse_host(text: str, default_port: int = 502) -> tuple[str, int]:
     --------
     >>> parse_host("192.168.1.11"), parse_host("127.0.0.1:5020"), parse_host("[::1]:7")
     (('192.168.1.11', 502), ('127.0.0.1', 5020), ('::1', 7))
+    >>> parse_host("[::1")
+    Traceback (most recent call last):
+    ...
+    ValueError: no closing ']' in '[::1'
     """
     s = text.strip()
     if not s:
         raise ValueError("empty host")
     if s.startswith("["):
-        host, _, rest = s[1:].partition("]")
-        port = rest[1:] if rest.startswith(":") else ""
+        host, bracket, rest = s[1:].partition("]")
+        if not bracket:
+            raise ValueError(f"no closing ']' in {text!r}")
+        if rest and not rest.startswith(":"):
+            raise ValueError(f"expected ':PORT' after ']' in {text!r}")
+        port = rest[1:]
+        if rest and not port:
+            raise ValueError(f"bad port in {text!r}: must be 1..65535")
     elif s.count(":") == 1:
         host, port = s.split(":")
     else:

@@ -32,7 +32,6 @@ pcmkit.drivers.setpoints.SetPointError: demo.csv: line 1: missing column rho_3_m
 from __future__ import annotations
 
 import csv
-import io
 import math
 import os
 import re
@@ -47,6 +46,9 @@ from .base import AxisLimits, SafetyError
 
 __all__ = [
     "ACCEL_RTOL",
+    "MAX_DURATION_S",
+    "MAX_FILE_BYTES",
+    "MIN_INTERVAL_S",
     "SPEED_RTOL",
     "SetPointError",
     "SetPoints",
@@ -64,7 +66,16 @@ SPEED_RTOL = 1e-6
 #: given. Write the set-points with full precision (``repr``).
 ACCEL_RTOL = 1e-3
 
+#: Longest set-point table, s (t[-1] - t[0]): one run of the rig, not an endless loop.
+MAX_DURATION_S = 3600.0
+#: Shortest time between consecutive set-points, s (1 kHz: faster than any controller here
+#: takes set-points, and the simulator's integration step).
+MIN_INTERVAL_S = 1e-3
+#: Largest set-point file read, bytes (a day of 1 kHz rows is below it).
+MAX_FILE_BYTES = 512 * 1024 * 1024
+
 _RHO = re.compile(r"^rho_(\d+)_(.*)$")
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _UNITS = ("m", "rad")
 
 
@@ -170,6 +181,16 @@ class SetPoints:
             k = int(bad[0]) + 1
             raise self._error(k, "t_s", f"time must increase strictly: {t[k]:g} s after "
                               f"{t[k - 1]:g} s")
+        bad = np.flatnonzero(steps < MIN_INTERVAL_S * (1.0 - 1e-9))
+        if bad.size:
+            k = int(bad[0]) + 1
+            raise self._error(k, "t_s", f"{steps[k - 1]:.3g} s after the previous set-point: "
+                              f"set-points must be at least {MIN_INTERVAL_S:g} s apart "
+                              f"(at most {1 / MIN_INTERVAL_S:g} per second)")
+        if t[-1] - t[0] > MAX_DURATION_S:
+            k = int(np.argmax(t - t[0] > MAX_DURATION_S))
+            raise self._error(k, "t_s", f"{t[k]:g} s is {t[k] - t[0]:.6g} s after the first "
+                              f"set-point: a table lasts at most {MAX_DURATION_S:g} s")
         t.setflags(write=False)
         rho.setflags(write=False)
         object.__setattr__(self, "t", t)
@@ -222,9 +243,14 @@ def read_setpoints(path: str | os.PathLike[str], robot: Any) -> SetPoints:
         time that does not increase strictly.
     """
     source = os.fspath(path)
+    if not source.strip():
+        raise SetPointError(source, "empty file name")
     try:
         with open(source, encoding="utf-8-sig", newline="") as fh:
-            text = fh.read()
+            text = fh.read(MAX_FILE_BYTES + 1)
+        if len(text) > MAX_FILE_BYTES:
+            raise SetPointError(source, f"larger than {MAX_FILE_BYTES // 2**20} MiB: not a "
+                                "set-point file for one run")
     except OSError as exc:
         raise SetPointError(source, f"cannot read the file: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
@@ -250,7 +276,7 @@ def parse_setpoints(text: str, robot: Any, *, source: str = "<string>") -> SetPo
     names = [a.name for a in design.actuators]
     units = ["rad" if a.kind == "rotary_arm" else "m" for a in design.actuators]
     n = len(names)
-    rows = _rows(text)
+    rows = _rows(text, source)
     if not rows:
         raise SetPointError(source, "empty file: expected a header row "
                             f"(t_s,rho_1_{units[0]},...) and set-points")
@@ -332,14 +358,18 @@ def parse_setpoints(text: str, robot: Any, *, source: str = "<string>") -> SetPo
     )
 
 
-def _rows(text: str) -> list[tuple[int, list[str]]]:
+def _rows(text: str, source: str) -> list[tuple[int, list[str]]]:
     """(line number, fields) of the non-blank, non-comment lines."""
     out = []
-    for number, line in enumerate(io.StringIO(text), start=1):
+    # \r\n, \n and a lone \r all end a line (as an editor counts them)
+    for number, line in enumerate(_LINE_BREAK.split(text), start=1):
         stripped = line.strip()
         if not stripped or stripped.startswith("#"):
             continue
-        out.append((number, next(csv.reader([line]))))
+        try:
+            out.append((number, next(csv.reader([line]))))
+        except csv.Error as exc:
+            raise SetPointError(source, f"not a CSV row ({exc})", line=number) from None
     return out
 
 

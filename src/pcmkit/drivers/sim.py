@@ -8,7 +8,8 @@ obeys the same interface and the same safety checks as the hardware drivers (the
 
 By default the simulation runs on a :class:`~pcmkit.drivers.VirtualClock`: waiting costs no
 time, so a 10 s trajectory runs in a fraction of a second. ``realtime=True`` runs it on the
-wall clock (for a GUI).
+wall clock, paced like a hardware run (``pcmkit run --realtime``, a GUI, dry runs); with a
+hardware file it also polls at the file's ``poll_interval_s``.
 
 Examples
 --------
@@ -121,8 +122,8 @@ class SimDriver(Driver):
         Overrides ``realtime``.
     initial : array_like, optional
         Starting positions (default: the design's home inputs).
-    poll_interval_s : float
-        Polling interval while waiting (default 0.02 s).
+    poll_interval_s : float, optional
+        Polling interval while waiting (default: the hardware file's, else 0.02 s).
     position_window : float or sequence of float
         ``|position - target|`` accepted as reached (default 1e-6).
 
@@ -155,7 +156,7 @@ class SimDriver(Driver):
         realtime: bool = False,
         clock: Clock | None = None,
         initial: ArrayLike | None = None,
-        poll_interval_s: float = 0.02,
+        poll_interval_s: float | None = None,
         position_window: float | Sequence[float] | None = None,
     ) -> None:
         axes = axis_limits(robot, hardware, default_speed=SIM_DEFAULT_SPEED,
@@ -168,6 +169,8 @@ class SimDriver(Driver):
             else:
                 position_window = 1e-6
         window = np.broadcast_to(np.asarray(position_window, dtype=float), (len(axes),))
+        if poll_interval_s is None:
+            poll_interval_s = hardware.poll_interval_s if hardware is not None else 0.02
         super().__init__(robot, axes, clock=clock, poll_interval_s=poll_interval_s,
                          position_window=window)
         start = (np.array([a.home for a in axes]) if initial is None
