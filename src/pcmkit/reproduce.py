@@ -567,7 +567,7 @@ def reproduce(out: str | Path = "reproduction", quick: bool = False, jobs: int |
     out : path-like
         Output directory (created).
     quick : bool
-        Coarse settings (:meth:`ReproduceSettings.for_run`), < 2 minutes.
+        Coarse settings (:meth:`ReproduceSettings.for_run`), for CI.
     jobs : int or None
         Workspace worker processes (default: 1 with ``quick``, all cores otherwise).
     log : callable(str), optional
@@ -654,7 +654,7 @@ def add_reproduce_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--out", default="reproduction", metavar="DIR",
                    help="output directory (default ./reproduction)")
     p.add_argument("--quick", action="store_true",
-                   help="coarse grids and few planes (< 2 min, for CI)")
+                   help="coarse grids and few planes (for CI)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="workspace worker processes (default: 1 with --quick, else all cores)")
     p.set_defaults(handler=cmd_reproduce)
