@@ -103,8 +103,8 @@ def test_general_section_equals_the_circular_one():
 
 
 def test_cosserat_stewart_gough_with_free_twist_is_close_to_kirchhoff():
-    kir = pcmkit.load_design("stewart-gough")
-    cos = pcmkit.load_design("stewart-gough", rod_model="cosserat")
+    kir = pcmkit.load_design("stewart-gough", rod_model="kirchhoff")
+    cos = pcmkit.load_design("stewart-gough")  # the published model is Cosserat
     inputs = kir.home_inputs + np.array([0.01, -0.01, 0.0, 0.02, 0.0, -0.01])
     a = kir.forward(inputs, force=[0.5, 0, -2])
     b = cos.forward(inputs, force=[0.5, 0, -2])

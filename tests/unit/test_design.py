@@ -326,6 +326,30 @@ def test_round_trip_of_changed_options_and_general_section(tmp_path):
     assert again.rods[3].section.shear_stiffness == pytest.approx(0.9 * 79 / 200 * 1.5e5)
 
 
+def test_shear_coefficient_of_a_circular_section(tmp_path):
+    sg = load_builtin("stewart-gough")
+    for rod in sg.rods:  # Till et al.'s Kse: GA = G A exactly
+        assert rod.section.shear_stiffness == rod.material.shear_modulus * rod.section.area
+    text = builtin_text("stewart-gough")
+    cowper = loads_design(text.replace("shear_coefficient = 1.0", ""), "cowper.toml")
+    kappa = 6 * 1.305 / (7 + 6 * 0.305)
+    assert cowper.rods[0].section.shear_stiffness == pytest.approx(
+        kappa * sg.rods[0].section.shear_stiffness, rel=1e-14)
+    other = loads_design(text.replace("shear_coefficient = 1.0", "shear_coefficient = 0.75"))
+    assert other.rods[0].section.shear_stiffness == pytest.approx(
+        0.75 * sg.rods[0].section.shear_stiffness, rel=1e-14)
+    for design in (sg, other):  # written back as radius + coefficient (or stiffnesses): equal
+        assert load_design_file(save_design(design, tmp_path / "sg.toml")) == design
+    assert "shear_coefficient = 1.0" in design_to_toml(sg)
+    err = error_of(tmp_path, text.replace("shear_coefficient = 1.0", "shear_coefficient = 0.0"))
+    assert_problem(err, "sections.rod_r0p65mm.shear_coefficient", "> 0")
+    general = keops().replace(
+        "radius = 0.001 ", "bending_stiffness = 0.05\ntorsional_stiffness = 0.04\n"
+        "axial_stiffness = 1.5e5\nshear_coefficient = 0.9\n")
+    assert_problem(error_of(tmp_path, general), "sections.rod2mm.shear_coefficient",
+                   "circular section", "shear_stiffness")
+
+
 def test_save_replaces_existing_file(tmp_path):
     path = write(tmp_path, "old content", "d.toml")
     save_design(load_builtin("vertical-delta"), path)

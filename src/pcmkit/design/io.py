@@ -30,8 +30,9 @@ Generic form (all values SI; angles in rad except fields ending in ``_deg``)::
     strain_limit = 0.04                # optional; stress_limit (Pa) optional too
 
     [sections.rod2mm]
-    radius = 0.001                     # circular; or bending_stiffness, torsional_stiffness,
-                                       # axial_stiffness (+ shear_stiffness, area, outer_radius)
+    radius = 0.001                     # circular (+ shear_coefficient, default Cowper's); or
+                                       # bending_stiffness, torsional_stiffness, axial_stiffness
+                                       # (+ shear_stiffness, area, outer_radius)
 
     [[actuators]]                      # kind: linear_guide | rotary_arm | rod_feed
     kind = "linear_guide"
@@ -151,6 +152,7 @@ class _MaterialFile(_FileModel):
 
 class _SectionFile(_FileModel):
     radius: Pos | None = None
+    shear_coefficient: Pos | None = None
     bending_stiffness: Pos | None = None
     torsional_stiffness: Pos | None = None
     axial_stiffness: Pos | None = None
@@ -646,6 +648,12 @@ def _check_sections(data: _DesignFile, problems: _Problems) -> None:
     for name, spec in data.sections.items():
         prefix = f"sections.{_key(name)}"
         given = [k for k in _GENERAL_REQUIRED + _GENERAL_OPTIONAL if getattr(spec, k) is not None]
+        if spec.shear_coefficient is not None and spec.radius is None:
+            problems.add(
+                f"{prefix}.shear_coefficient",
+                "applies only to a circular section (radius); a general section gives "
+                "shear_stiffness (GA, N) instead",
+            )
         if spec.radius is not None:
             if given:
                 problems.add(
@@ -669,7 +677,7 @@ def _check_sections(data: _DesignFile, problems: _Problems) -> None:
 
 def _section(spec: _SectionFile, material: Material) -> Section:
     if spec.radius is not None:
-        return Section.circular(spec.radius, material)
+        return Section.circular(spec.radius, material, shear_coefficient=spec.shear_coefficient)
     return Section.general(
         material,
         bending_stiffness=spec.bending_stiffness,  # type: ignore[arg-type]
@@ -1273,8 +1281,13 @@ def _toml_value(value: Any) -> str:
 
 
 def _section_table(section: Section, material: Material) -> dict[str, float]:
-    if section.radius is not None and Section.circular(section.radius, material) == section:
-        return {"radius": section.radius}
+    if section.radius is not None:
+        if Section.circular(section.radius, material) == section:
+            return {"radius": section.radius}
+        # written as radius + coefficient only if that reads back exactly
+        kappa = section.shear_stiffness / (material.shear_modulus * section.area)
+        if Section.circular(section.radius, material, shear_coefficient=kappa) == section:
+            return {"radius": section.radius, "shear_coefficient": kappa}
     table = {
         "bending_stiffness": section.bending_stiffness,
         "torsional_stiffness": section.torsional_stiffness,

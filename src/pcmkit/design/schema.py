@@ -552,7 +552,9 @@ class Section:
         c.raise_if_any()
 
     @classmethod
-    def circular(cls, radius: float, material: Material) -> Section:
+    def circular(
+        cls, radius: float, material: Material, *, shear_coefficient: float | None = None
+    ) -> Section:
         """Solid circular section of the given radius made of ``material``.
 
         Parameters
@@ -560,6 +562,9 @@ class Section:
         radius : float
             m, > 0.
         material : Material
+        shear_coefficient : float, optional
+            kappa in GA = kappa G A, > 0; default :func:`circular_shear_coefficient`
+            (Cowper's). 1.0 gives GA = G A, as Till et al.'s Kse = diag(GA, GA, EA).
 
         Returns
         -------
@@ -571,11 +576,17 @@ class Section:
         >>> s = Section.circular(0.001, nitinol)
         >>> round(s.axial_stiffness), round(s.torsional_stiffness / s.bending_stiffness, 6)
         (182212, 0.75188)
+        >>> s1 = Section.circular(0.001, nitinol, shear_coefficient=1.0)
+        >>> s1.shear_stiffness == nitinol.shear_modulus * s1.area
+        True
         """
         r = _checked_number("radius", radius, gt=0.0)
         area = math.pi * r * r
         inertia = math.pi * r**4 / 4.0
-        kappa = circular_shear_coefficient(material.poisson_ratio)
+        if shear_coefficient is None:
+            kappa = circular_shear_coefficient(material.poisson_ratio)
+        else:
+            kappa = _checked_number("shear_coefficient", shear_coefficient, gt=0.0)
         return cls(
             radius=r,
             area=area,
