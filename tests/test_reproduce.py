@@ -8,7 +8,6 @@ from __future__ import annotations
 import argparse
 import json
 import re
-import time
 
 import pytest
 
@@ -24,19 +23,19 @@ def quick_run(tmp_path_factory):
     parser = argparse.ArgumentParser(prog="pcmkit")
     rp.add_reproduce_parser(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(["reproduce", "--quick", "--out", str(out)])
-    start = time.perf_counter()
-    code = args.handler(args)
-    return out, code, time.perf_counter() - start
+    return out, args.handler(args)
 
 
-def test_quick_run_succeeds_in_under_two_minutes(quick_run):
-    out, code, wall = quick_run
+def test_quick_run_succeeds(quick_run):
+    # its run time is measured by `/usr/bin/time pcmkit reproduce --quick` (docs/reproduce.md),
+    # not asserted: a timed test fails on a busy machine and passes a slow change elsewhere
+    out, code = quick_run
     assert code == 0
-    assert wall < 120.0, f"--quick took {wall:.0f} s"
+    assert (out / "report.md").is_file()
 
 
 def test_report_lists_every_figure_with_its_data_source(quick_run):
-    out, _, _ = quick_run
+    out, _ = quick_run
     report = (out / "report.md").read_text()
     rows = [line for line in report.splitlines() if line.startswith("| Figure")]
     papers = [row.split("|")[1].strip() for row in rows]
@@ -54,7 +53,7 @@ def test_report_lists_every_figure_with_its_data_source(quick_run):
 
 
 def test_report_states_the_numbers_and_assumptions(quick_run):
-    out, _, _ = quick_run
+    out, _ = quick_run
     report = (out / "report.md").read_text()
     assert re.search(r"duration \*\*\d+\.\d s\*\*", report)
     for heading in ("Figure 4", "Figure 6", "Figure 7", "Figure 8", "Figures 12-14",
@@ -81,7 +80,7 @@ def test_report_states_the_numbers_and_assumptions(quick_run):
 
 
 def test_files_are_complete_and_no_temporary_files_remain(quick_run):
-    out, _, _ = quick_run
+    out, _ = quick_run
     assert not [p.name for p in out.iterdir() if p.name.startswith(".")]
     import xarray as xr
 
