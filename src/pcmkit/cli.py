@@ -33,12 +33,13 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import re
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ._cliargs import finite as _finite
+from ._cliargs import Range
 from ._cliargs import one_line as _one_line
 
 __all__ = ["DEFAULT_DESIGN", "build_parser", "main"]
@@ -94,6 +95,34 @@ _ROD_OPTIONS = {
     "steps": "--steps",
     "model": "--model",
 }
+
+
+#: Largest magnitude of each component of a vector option, and its unit: a sane range, far
+#: beyond any load or pose of these robots, so that a typo (1e308) is refused at once.
+VECTOR_BOUNDS = {
+    "--force": (1e6, "N"),
+    "--moment": (1e5, "N m"),
+    "--tip-force": (1e6, "N"),
+    "--tip-moment": (1e5, "N m"),
+    "--position": (10.0, "m"),
+    "--center": (10.0, "m"),
+    "--to": (10.0, "m"),
+    "--inputs": (1e3, "m or rad"),
+    "--inputs-deg": (1e5, "deg"),
+    "--orientation": (10.0, ""),
+    "--mount": (10.0, ""),
+}
+#: Ranges of the rod command's options.
+ROD_LENGTH = Range("--length", 1e-3, 10.0, "m")
+ROD_RADIUS = Range("--radius", 1e-6, 0.1, "m")
+ROD_YOUNGS = Range("--youngs", 1e3, 1e13, "Pa")
+ROD_POISSON = Range("--poisson", -1.0, 0.5, "", lower_open=True)
+ROD_STEPS = Range("--steps", 1, 100_000, integer=True)
+
+
+def _bound_text(option: str) -> str:
+    limit, unit = VECTOR_BOUNDS[option]
+    return f"each within +-{limit:g}" + (f" {unit}" if unit else "")
 
 
 class UsageError(Exception):
@@ -215,8 +244,10 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     def load_args(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--force", metavar="Fx,Fy,Fz", help="platform force, N (default 0)")
-        p.add_argument("--moment", metavar="Mx,My,Mz", help="platform moment, N m (default 0)")
+        p.add_argument("--force", metavar="Fx,Fy,Fz",
+                       help=f"platform force, N (default 0; {_bound_text('--force')})")
+        p.add_argument("--moment", metavar="Mx,My,Mz",
+                       help=f"platform moment, N m (default 0; {_bound_text('--moment')})")
 
     add("designs", "list the built-in designs", _cmd_designs)
     add("warmup", "compile the solver kernels into numba's on-disk cache (setup step)",
@@ -289,20 +320,23 @@ def build_parser() -> argparse.ArgumentParser:
     p = add(
         "rod", "one cantilever rod: base clamped at the origin (tangent +z), tip load", _cmd_rod
     )
-    p.add_argument("--length", type=_finite("--length"), required=True, help="rod length, m")
-    p.add_argument("--radius", type=_finite("--radius"), required=True, help="rod radius, m")
-    p.add_argument(
-        "--youngs", type=_finite("--youngs"), required=True, help="Young's modulus E, Pa"
-    )
-    p.add_argument(
-        "--poisson", type=_finite("--poisson"), required=True, help="Poisson ratio, in (-1, 0.5)"
-    )
-    p.add_argument("--tip-force", metavar="Fx,Fy,Fz", required=True, help="tip force, N")
-    p.add_argument("--tip-moment", metavar="Mx,My,Mz", help="tip moment, N m (default 0)")
+    p.add_argument("--length", type=ROD_LENGTH, required=True,
+                   help=f"rod length, m ({ROD_LENGTH.text})")
+    p.add_argument("--radius", type=ROD_RADIUS, required=True,
+                   help=f"rod radius, m ({ROD_RADIUS.text}, at most the length)")
+    p.add_argument("--youngs", type=ROD_YOUNGS, required=True,
+                   help=f"Young's modulus E, Pa ({ROD_YOUNGS.text})")
+    p.add_argument("--poisson", type=ROD_POISSON, required=True,
+                   help="Poisson ratio, in (-1, 0.5)")
+    p.add_argument("--tip-force", metavar="Fx,Fy,Fz", required=True,
+                   help=f"tip force, N ({_bound_text('--tip-force')})")
+    p.add_argument("--tip-moment", metavar="Mx,My,Mz",
+                   help=f"tip moment, N m (default 0; {_bound_text('--tip-moment')})")
     p.add_argument(
         "--model", choices=("kirchhoff", "cosserat"), default="kirchhoff", help="rod model"
     )
-    p.add_argument("--steps", type=int, default=200, help="RK4 steps along the rod (200)")
+    p.add_argument("--steps", type=ROD_STEPS, default=200,
+                   help=f"RK4 steps along the rod (200; {ROD_STEPS.text})")
     json_arg(p)
     return parser
 
@@ -448,6 +482,10 @@ def _cmd_ellipsoids(args: argparse.Namespace) -> int:
     from ._extras import missing_extra
     from .analysis import motion_ellipsoids, sensitivities
 
+    if args.plot is not None:
+        plot_problem = _figure_problem(args.plot)
+        if plot_problem:
+            raise UsageError(f"--plot: {plot_problem}")
     if args.plot and (message := missing_extra("--plot", "matplotlib")):
         raise UsageError(message)
     robot, sol = _pose_solution(args)
@@ -483,9 +521,35 @@ def _cmd_ellipsoids(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Figure formats written by --plot (the suffix of the file name).
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def _figure_problem(path: str) -> str | None:
+    """Why a figure cannot be written to ``path`` (format by suffix, then writability).
+
+    Examples
+    --------
+    >>> _figure_problem("fig")
+    "unknown figure format '(none)' of 'fig'; use a name ending in .png, .pdf or .svg"
+    """
+    from ._files import output_problem
+
+    suffix = os.path.splitext(path)[1].lower()
+    if suffix not in FIGURE_SUFFIXES:
+        return (f"unknown figure format {suffix or '(none)'!r} of {path!r}; use a name ending "
+                f"in {', '.join(FIGURE_SUFFIXES[:-1])} or {FIGURE_SUFFIXES[-1]}")
+    return output_problem(path)
+
+
 def _cmd_rod(args: argparse.Namespace) -> int:
     from . import solve_rod
 
+    if args.radius > args.length:
+        raise UsageError(f"--radius: {args.radius:g} m is more than --length {args.length:g} m "
+                         "(a rod is slender)")
+    if not args.poisson < 0.5:
+        raise UsageError(f"--poisson: must be in (-1, 0.5), got {args.poisson:g}")
     tip_force = _parse_numbers("--tip-force", args.tip_force, 3)
     tip_moment = _parse_numbers("--tip-moment", args.tip_moment, 3) or [0.0, 0.0, 0.0]
     sol = _api(
@@ -604,6 +668,9 @@ def _parse_numbers(option: str, text: str | None, count: int | None = None,
             raise UsageError(f"{option}: {s!r} is not a number (item {k} of {text!r})") from None
         if not math.isfinite(value):
             raise UsageError(f"{option}: item {k} must be a finite number, got {s!r}")
+        if option in VECTOR_BOUNDS and abs(value) > VECTOR_BOUNDS[option][0]:
+            raise UsageError(f"{option}: item {k} must be "
+                             f"{_bound_text(option).removeprefix('each ')}, got {s!r}")
         values.append(value)
     return values
 
@@ -628,10 +695,17 @@ def _read_inputs(robot: Any, args: argparse.Namespace) -> tuple[list[float], str
     return values, "--inputs"
 
 
+def _check_design_name(name_or_path: str) -> None:
+    if not str(name_or_path).strip():
+        raise UsageError("DESIGN: empty; give a built-in design name (pcmkit designs) or a "
+                         "TOML file path")
+
+
 def _load(name_or_path: str) -> Any:
     """Load a design as a Robot; a bad name or file becomes a :class:`UsageError`."""
     import pcmkit
 
+    _check_design_name(name_or_path)
     try:
         return pcmkit.load_design(name_or_path)
     except pcmkit.DesignError as exc:
@@ -642,6 +716,7 @@ def _load_design(name_or_path: str) -> Any:
     """Load and validate a Design without building a Robot (so numba is not imported)."""
     from .design import DesignError, load_design
 
+    _check_design_name(name_or_path)
     try:
         return load_design(name_or_path)
     except DesignError as exc:

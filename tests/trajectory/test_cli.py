@@ -127,7 +127,7 @@ def test_bad_path_files(tmp_path, capsys, listing, content, fragment):
 
 
 @pytest.mark.parametrize(("argv", "fragment"), [
-    (["--rate", "-5"], "argument --rate: must be a positive number"),
+    (["--rate", "-5"], "argument --rate: must be in "),
     (["--force", "0,0"], "--force: expected 3 numbers"),
     (["--plot", "f.gif"], "--plot: unknown figure format '.gif'"),
 ])
@@ -147,7 +147,7 @@ def test_missing_output_directory_fails_before_solving(tmp_path, capsys):
     path.write_text("t_s,x_m,y_m,z_m\n0,0,0,0.46\n1,0.001,0,0.46\n")
     code, out, err = run(["trajectory", "keops-delta", path, "--out",
                           tmp_path / "no" / "o.csv"], capsys)
-    assert code == 2 and "--out: directory" in _one_line_error(err)
+    assert code == 2 and "--out: folder" in _one_line_error(err)
 
 
 def test_compare_errors(tmp_path, capsys, keops_x, keops):

@@ -27,14 +27,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from .._cliargs import finite as _finite
-from .._cliargs import positive as _positive
+from .._cliargs import Range
 
 __all__ = ["VALUE_OPTIONS", "add_parsers", "cmd_compare", "cmd_path", "cmd_trajectory",
            "main"]
@@ -44,6 +42,21 @@ _PROG = "pcmkit"
 #: "--opt -1,2,3" into "--opt=-1,2,3").
 VALUE_OPTIONS = frozenset({"--force", "--moment", "--mount", "--offset", "--center", "--to"})
 _SHAPES = ("line-x", "line-y", "line-z", "circle", "point-to-point")
+
+#: Sane ranges of the options (checked before any work; the help texts show them).
+AMPLITUDE = Range("--amplitude", 0.0, 1.0, "m", lower_open=True)
+RADIUS = Range("--radius", 0.0, 1.0, "m", lower_open=True)
+SPEED = Range("--speed", 1e-4, 10.0, "m/s")
+ACCELERATION = Range("--acceleration", 1e-3, 1e3, "m/s^2")
+DWELL = Range("--dwell", 0.0, 60.0, "s")
+SAMPLE_RATE = Range("--sample-rate", 1.0, 1000.0, "Hz")
+RATE = Range("--rate", 1.0, 1000.0, "Hz")
+HOME_WINDOW = Range("--home-window", 0.0, 60.0, "s", lower_open=True)
+OFFSET = Range("--offset", -1e6, 1e6, "s")
+MAX_OFFSET = Range("--max-offset", 0.0, 1e6, "s", lower_open=True)
+CENTRAL_RADIUS = Range("--central-radius", 0.0, 1.0, "m", lower_open=True)
+#: Longest path, s (a trajectory becomes one run's set-point table: pcmkit run's limit).
+MAX_PATH_DURATION_S = 3600.0
 
 
 class _Fail(Exception):
@@ -73,33 +86,40 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("shape", metavar="SHAPE", choices=_SHAPES,
                    help="one of " + ", ".join(_SHAPES))
     p.add_argument("--out", metavar="PATH.csv", required=True, help="the path CSV to write")
-    p.add_argument("--amplitude", type=_positive("--amplitude"), default=0.03, metavar="M",
-                   help="half-length of a line, m (0.03)")
-    p.add_argument("--radius", type=_positive("--radius"), default=0.03, metavar="M",
-                   help="circle radius, m (0.03)")
+    p.add_argument("--amplitude", type=AMPLITUDE, default=0.03, metavar="M",
+                   help=f"half-length of a line, m (0.03; {AMPLITUDE.text})")
+    p.add_argument("--radius", type=RADIUS, default=0.03, metavar="M",
+                   help=f"circle radius, m (0.03; {RADIUS.text})")
     p.add_argument("--plane", choices=("xy", "yz", "zx"), default="xy",
                    help="circle plane (xy)")
-    p.add_argument("--to", metavar="x,y,z", help="point-to-point target, m")
+    p.add_argument("--to", metavar="x,y,z",
+                   help="point-to-point target, m (each within +-10)")
     p.add_argument("--center", metavar="x,y,z",
-                   help="centre / start, m (default the home position)")
-    p.add_argument("--speed", type=_positive("--speed"), default=0.1, metavar="M/S",
-                   help="peak platform speed, m/s (0.1, the prototype's test speed)")
-    p.add_argument("--acceleration", type=_positive("--acceleration"), metavar="M/S2",
-                   help="peak platform acceleration, m/s^2 (default unlimited)")
-    p.add_argument("--dwell", type=_finite("--dwell"), default=0.5, metavar="S",
-                   help="rest at the start and the end, s (0.5)")
-    p.add_argument("--sample-rate", type=_positive("--sample-rate"), default=100.0,
-                   metavar="HZ", help="path samples per second (100)")
+                   help="centre / start, m (default the home position; each within +-10)")
+    p.add_argument("--speed", type=SPEED, default=0.1, metavar="M/S",
+                   help=f"peak platform speed, m/s (0.1, the prototype's test speed; "
+                   f"{SPEED.text})")
+    p.add_argument("--acceleration", type=ACCELERATION, metavar="M/S2",
+                   help=f"peak platform acceleration, m/s^2 (default unlimited; "
+                   f"{ACCELERATION.text})")
+    p.add_argument("--dwell", type=DWELL, default=0.5, metavar="S",
+                   help=f"rest at the start and the end, s (0.5; {DWELL.text})")
+    p.add_argument("--sample-rate", type=SAMPLE_RATE, default=100.0,
+                   metavar="HZ", help=f"path samples per second (100; {SAMPLE_RATE.text}); "
+                   f"the path lasts at most {MAX_PATH_DURATION_S:g} s")
 
     p = add("trajectory", "solve along a path (warm-started), check the design's limits, "
             "write controller set-points", cmd_trajectory)
     p.add_argument("path", metavar="PATH.csv",
                    help="t_s,x_m,y_m,z_m[,q0..q3] (IK) or t_s,rho_1_<unit>,... (FK)")
     p.add_argument("--out", metavar="OUT.csv", required=True, help="the set-point CSV")
-    p.add_argument("--force", metavar="Fx,Fy,Fz", help="platform force, N (default 0)")
-    p.add_argument("--moment", metavar="Mx,My,Mz", help="platform moment, N m (default 0)")
-    p.add_argument("--rate", type=_positive("--rate"), default=100.0, metavar="HZ",
-                   help="set-point rate, Hz (100)")
+    p.add_argument("--force", metavar="Fx,Fy,Fz",
+                   help="platform force, N (default 0; each within +-1e6)")
+    p.add_argument("--moment", metavar="Mx,My,Mz",
+                   help="platform moment, N m (default 0; each within +-1e5)")
+    p.add_argument("--rate", type=RATE, default=100.0, metavar="HZ",
+                   help=f"set-point rate, Hz (100; {RATE.text}); the path lasts at least one "
+                   f"set-point interval and at most {MAX_PATH_DURATION_S:g} s")
     p.add_argument("--plot", metavar="FIG.png", help="also draw inputs, path and angles")
     p.add_argument("--interpolation", choices=("cubic", "linear"), default="cubic",
                    help="between path points (cubic)")
@@ -115,23 +135,24 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("trajectory", metavar="TRAJECTORY.csv",
                    help="set-points written by 'pcmkit trajectory'")
     p.add_argument("imu", metavar="IMU.txt", help="MT Manager text export or generic CSV")
-    p.add_argument("--home-window", type=_positive("--home-window"), default=0.5,
+    p.add_argument("--home-window", type=HOME_WINDOW, default=0.5,
                    metavar="SECONDS", help="time at home at the start of the trajectory, "
-                   "used to tare the IMU (0.5)")
-    p.add_argument("--offset", type=_finite("--offset"), default=0.0, metavar="SECONDS",
+                   f"used to tare the IMU (0.5; {HOME_WINDOW.text})")
+    p.add_argument("--offset", type=OFFSET, default=0.0, metavar="SECONDS",
                    help="log time at which the trajectory starts (0; with --find-offset: "
-                   "the centre of the search)")
+                   f"the centre of the search; {OFFSET.text})")
     p.add_argument("--find-offset", action="store_true",
                    help="search the offset maximising the correlation of the rotations")
-    p.add_argument("--max-offset", type=_positive("--max-offset"), metavar="SECONDS",
-                   help="search within --offset +- this (default: all)")
+    p.add_argument("--max-offset", type=MAX_OFFSET, metavar="SECONDS",
+                   help=f"search within --offset +- this (default: all; {MAX_OFFSET.text})")
     p.add_argument("--mount", metavar="q0,q1,q2,q3",
                    help="sensor frame in the platform frame, unit quaternion (default: "
                    "level, x along x, top up)")
     p.add_argument("--imu-frame", choices=("ENU", "NED", "NWU"),
                    help="the log's convention (default: its header, else ENU)")
-    p.add_argument("--central-radius", type=_positive("--central-radius"), metavar="M",
-                   help="also summarise within this horizontal distance of the centre, m")
+    p.add_argument("--central-radius", type=CENTRAL_RADIUS, metavar="M",
+                   help="also summarise within this horizontal distance of the centre, m "
+                   f"({CENTRAL_RADIUS.text})")
     p.add_argument("--plot", metavar="FIG.png", help="theory (red) vs measured (blue)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -223,17 +244,14 @@ def _load(name: str):
 def _output(option: str, path: str, *others: tuple[str, str | None]) -> Path:
     """Check that an output file can be written (before any work is done)."""
     from .. import cli as core
+    from .._files import output_problem, same_file
 
     p = Path(path)
-    parent = p.parent if str(p.parent) else Path(".")
-    if p.is_dir():
-        raise core.UsageError(f"{option}: {path!r} is a directory")
-    if not parent.is_dir():
-        raise core.UsageError(f"{option}: directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise core.UsageError(f"{option}: directory {str(parent)!r} is not writable")
+    problem = output_problem(path)
+    if problem:
+        raise core.UsageError(f"{option}: {problem}")
     for other_option, other in others:
-        if other is not None and Path(other).resolve() == p.resolve():
+        if other is not None and same_file(path, other):
             raise core.UsageError(f"{option}: {path!r} is also {other_option}")
     return p
 
@@ -287,10 +305,21 @@ def _path(args: argparse.Namespace) -> int:
 
     robot = _load(args.design)
     out = _output("--out", args.out)
-    if args.dwell < 0:
-        raise ValueError(f"--dwell: must be >= 0 s, got {args.dwell:g}")
     centre = _numbers("--center", args.center, 3)
+    target = _numbers("--to", args.to, 3) if args.shape == "point-to-point" else None
     c = np.asarray(centre) if centre is not None else tr.workspace_centre(robot)
+    if args.shape.startswith("line-"):
+        distance, what = 4.0 * args.amplitude, "--amplitude"
+    elif args.shape == "circle":
+        distance, what = (2.0 + 2.0 * math.pi) * args.radius, "--radius"
+    else:
+        distance = float(np.linalg.norm(np.asarray(target) - c)) if target is not None else 0.0
+        what = "--to"
+    # the min-jerk motion lasts at least 1.875 distance / speed: refuse before sampling it
+    moving = tr.MIN_JERK_PEAK_SPEED * distance / args.speed
+    if moving + 2.0 * args.dwell > MAX_PATH_DURATION_S:
+        raise ValueError(f"--speed: {args.speed:g} m/s over {what} would make the path last "
+                         f"{moving + 2.0 * args.dwell:.4g} s, more than {MAX_PATH_DURATION_S:g} s")
     common = {"speed": args.speed, "acceleration": args.acceleration, "dwell": args.dwell,
               "sample_rate": args.sample_rate}
     if args.shape.startswith("line-"):
@@ -298,12 +327,14 @@ def _path(args: argparse.Namespace) -> int:
     elif args.shape == "circle":
         path = tr.circle(c, radius=args.radius, plane=args.plane, **common)
     else:
-        target = _numbers("--to", args.to, 3)
         if target is None:
             from .. import cli as core
 
             raise core.UsageError("--to: point-to-point needs the target position x,y,z (m)")
         path = tr.point_to_point(c, target, **common)
+    if path.duration > MAX_PATH_DURATION_S:
+        raise ValueError(f"--speed/--acceleration/--dwell: the path would last "
+                         f"{path.duration:.4g} s, more than {MAX_PATH_DURATION_S:g} s")
     write_path_csv(out, path)
     centre_text = ", ".join(f"{round(float(v), 9) + 0.0:.6g}" for v in c)
     print(f"{robot.name}: {path.source}, {path.n_points} points over {path.duration:.4g} s "
@@ -334,6 +365,12 @@ def _trajectory(args: argparse.Namespace) -> int:
     if path.kind == "inputs" and path.values.shape[1] != robot.n_inputs:
         raise ValueError(f"{args.path}: {path.values.shape[1]} input columns, {robot.name} "
                          f"has {robot.n_inputs} inputs")
+    if path.duration > MAX_PATH_DURATION_S:
+        raise ValueError(f"{args.path}: the path lasts {path.duration:.6g} s, more than "
+                         f"{MAX_PATH_DURATION_S:g} s (one run of the rig)")
+    if path.duration < 1.0 / args.rate:
+        raise ValueError(f"{args.path}: the path lasts {path.duration:.3g} s, less than one "
+                         f"set-point interval (1/--rate = {1.0 / args.rate:g} s)")
     traj = tr.solve_trajectory(robot, path, force=force, moment=moment, rate=args.rate,
                                interpolation=args.interpolation)
     notes = list(traj.notes)

@@ -1108,8 +1108,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         from ..io.results import PlaneStore
 
         st = PlaneStore(store, _manifest(robot, zs, cases, opts), fresh=fresh)
-        for key in st.keys():
-            planes[key] = st.read(key)
+        planes.update(st.read_valid())  # a damaged plane file is solved again
     resumed = len(planes)
     todo = [t for t in tasks if t[0] not in planes]
     # middle planes first: they are the largest, so the last ones to finish are small and

@@ -24,11 +24,27 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .._cliargs import positive as _positive
+from .._cliargs import Range
 
 __all__ = ["add_parsers", "cmd_workspace", "cmd_workspace_plot", "main", "parse_z"]
 
 _PROG = "pcmkit"
+
+#: Sane ranges of the options (checked before any work; the help texts show them).
+STEP = Range("--step", 1e-3, 0.05, "m")
+Z_RANGE = Range("--z", -10.0, 10.0, "m")
+DZ = Range("--z", 1e-3, 0.1, "m")
+MAX_PLANES = 1000
+#: Most grid points along x (and y) of a plane: (2 max_radius / step + 1) at most this.
+MAX_GRID_SIDE = 1001
+MAX_PARASITIC = Range("--max-parasitic", 0.0, 180.0, "deg", lower_open=True)
+MAX_CONDITION = Range("--max-condition", 1.0, 1e16)
+MAX_ITERATIONS = Range("--max-iterations", 1, 1000, integer=True)
+MAX_JACOBIANS = Range("--max-jacobians", 1, 1000, integer=True)
+STALL_LIMIT = Range("--stall-limit", 0, 1000, integer=True)
+MAX_RADIUS = Range("--max-radius", 0.0, 10.0, "m", lower_open=True)
+SEED_SEARCH = Range("--seed-search", 0.0, 1.0, "m")
+JOBS = Range("--jobs", 1, 1024, integer=True)
 
 
 def _usage_error(message: str) -> Exception:
@@ -58,21 +74,21 @@ def parse_z(text: str) -> list[float] | tuple[str, float | None]:
         if not rest.startswith(":"):
             raise _usage_error(f"--z: expected auto or auto:DZ, got {text!r}")
         dz = _number("--z", rest[1:], text)
-        if not dz > 0:
-            raise _usage_error(f"--z: auto:DZ needs a positive spacing, got {text!r}")
+        if not DZ.contains(dz):
+            raise _usage_error(f"--z: auto:DZ must be in {DZ.interval}, got {text!r}")
         return ("auto", dz)
     parts = s.split(":")
     if len(parts) == 1:
-        return [_number("--z", parts[0], text)]
+        return [_height(parts[0], text)]
     if len(parts) != 3:
         raise _usage_error(f"--z: expected ZMIN:ZMAX:N, Z or auto[:DZ], got {text!r}")
-    zmin, zmax = _number("--z", parts[0], text), _number("--z", parts[1], text)
+    zmin, zmax = _height(parts[0], text), _height(parts[1], text)
     try:
         n = int(parts[2])
     except ValueError:
         raise _usage_error(f"--z: N must be a whole number of planes, got {parts[2]!r}") from None
-    if n < 1:
-        raise _usage_error(f"--z: N must be at least 1, got {n}")
+    if not 1 <= n <= MAX_PLANES:
+        raise _usage_error(f"--z: N must be in [1, {MAX_PLANES}] planes, got {n}")
     if n == 1:
         if zmin != zmax:
             raise _usage_error(f"--z: one plane needs ZMIN = ZMAX, got {text!r}")
@@ -80,6 +96,13 @@ def parse_z(text: str) -> list[float] | tuple[str, float | None]:
     if not zmax > zmin:
         raise _usage_error(f"--z: ZMAX must be greater than ZMIN, got {text!r}")
     return [round(zmin + (zmax - zmin) * k / (n - 1), 12) for k in range(n)]
+
+
+def _height(item: str, text: str) -> float:
+    z = _number("--z", item, text)
+    if not Z_RANGE.contains(z):
+        raise _usage_error(f"--z: heights must be in {Z_RANGE.interval}, got {text!r}")
+    return z
 
 
 def _number(option: str, item: str, text: str) -> float:
@@ -90,20 +113,6 @@ def _number(option: str, item: str, text: str) -> float:
     if not math.isfinite(value):
         raise _usage_error(f"{option}: must be finite, got {text!r}")
     return value
-
-
-def _count(option: str, least: int = 1):
-    def convert(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-        if value < least:
-            raise argparse.ArgumentTypeError(f"must be at least {least}, got {text!r}")
-        return value
-
-    convert.__name__ = option
-    return convert
 
 
 def add_parsers(subparsers: Any) -> None:
@@ -124,40 +133,49 @@ def add_parsers(subparsers: Any) -> None:
                    help=f"built-in design name or TOML file path (default {DEFAULT_DESIGN})")
     p.add_argument("--z", required=True, metavar="ZMIN:ZMAX:N",
                    help="plane heights, m: ZMIN:ZMAX:N, one height Z, or auto[:DZ] (the axis "
-                        "range found by solving, planes DZ apart; default DZ = --step)")
-    p.add_argument("--step", required=True, type=_positive("--step"), metavar="H",
-                   help="grid spacing in x and y, m (<= 0.05)")
-    p.add_argument("--force", metavar="Fx,Fy,Fz", help="platform force, N (default 0)")
-    p.add_argument("--moment", metavar="Mx,My,Mz", help="platform moment, N m (default 0)")
+                        "range found by solving, planes DZ apart; default DZ = --step); "
+                        f"heights in {Z_RANGE.interval}, N in [1, {MAX_PLANES}], DZ in "
+                        f"{DZ.interval}")
+    p.add_argument("--step", required=True, type=STEP, metavar="H",
+                   help=f"grid spacing in x and y, m ({STEP.text}; at most {MAX_GRID_SIDE} "
+                   "points across 2 --max-radius)")
+    p.add_argument("--force", metavar="Fx,Fy,Fz",
+                   help="platform force, N (default 0; each within +-1e6)")
+    p.add_argument("--moment", metavar="Mx,My,Mz",
+                   help="platform moment, N m (default 0; each within +-1e5)")
     p.add_argument("--load-cases", choices=("paper",),
                    help="the paper's cases: no load, Fz = 10 N, Fz = 50 N, Fy = 10 N, "
                         "Fx = 10 N with Fz = 50 N (instead of --force/--moment)")
-    p.add_argument("--max-parasitic", type=_positive("--max-parasitic"), default=10.0,
-                   metavar="DEG", help="parasitic-angle limit, deg (flag only; default 10)")
+    p.add_argument("--max-parasitic", type=MAX_PARASITIC, default=10.0,
+                   metavar="DEG", help="parasitic-angle limit, deg (flag only; default 10; "
+                   f"{MAX_PARASITIC.text})")
     p.add_argument("--limits", default="all", metavar="LIST",
                    help="limits that stop the wavefront: all (default), none, or a comma list "
                         "of actuator_range, joint_tilt, strain_limit (the paper: "
                         "actuator_range)")
-    p.add_argument("--max-condition", type=_positive("--max-condition"), default=1e12,
-                   help="stop where the IK Jacobian's condition number exceeds this (1e12)")
-    p.add_argument("--max-iterations", type=_count("--max-iterations"), default=12,
-                   help="Newton iterations per warm-started point (12)")
-    p.add_argument("--max-jacobians", type=_count("--max-jacobians"), default=8,
+    p.add_argument("--max-condition", type=MAX_CONDITION, default=1e12,
+                   help="stop where the IK Jacobian's condition number exceeds this (1e12; "
+                   f"{MAX_CONDITION.text})")
+    p.add_argument("--max-iterations", type=MAX_ITERATIONS, default=12,
+                   help=f"Newton iterations per warm-started point (12; {MAX_ITERATIONS.text})")
+    p.add_argument("--max-jacobians", type=MAX_JACOBIANS, default=8,
                    help="fresh Jacobian evaluations per warm-started point (8): points beyond "
-                        "the reachable edge fail after these instead of 12 iterations")
-    p.add_argument("--stall-limit", type=_count("--stall-limit", 0), default=2,
+                        "the reachable edge fail after these instead of 12 iterations "
+                        f"({MAX_JACOBIANS.text})")
+    p.add_argument("--stall-limit", type=STALL_LIMIT, default=2,
                    help="a warm-started point gives up after this many fresh Jacobians in a "
                         "row that each left the residual above 0.7 times the one before "
-                        "(2; 0: never)")
-    p.add_argument("--max-radius", type=_positive("--max-radius"), metavar="R",
-                   help="do not solve farther than R m from the axis (default: from the design)")
-    p.add_argument("--seed-search", type=float, default=0.0, metavar="R",
+                        f"(2; 0: never; {STALL_LIMIT.text})")
+    p.add_argument("--max-radius", type=MAX_RADIUS, metavar="R",
+                   help="do not solve farther than R m from the axis (default: from the "
+                   f"design; {MAX_RADIUS.text})")
+    p.add_argument("--seed-search", type=SEED_SEARCH, default=0.0, metavar="R",
                    help="if a plane's centre is not reachable, look for a seed up to R m "
-                        "away (default 0: the centre only, as the paper)")
+                        f"away (default 0: the centre only, as the paper; {SEED_SEARCH.text})")
     p.add_argument("--orientation", metavar="q0,q1,q2,q3",
                    help='fixed platform orientation for "pose" designs (default: home)')
-    p.add_argument("--jobs", type=_count("--jobs"), default=None,
-                   help="worker processes (default: all cores)")
+    p.add_argument("--jobs", type=JOBS, default=None,
+                   help=f"worker processes (default: all cores; {JOBS.text})")
     p.add_argument("--out", required=True, metavar="WS.nc", help="NetCDF output file")
     p.add_argument("--points", metavar="FILE",
                    help="also write the reachable points as CSV (.csv) or Parquet (.parquet)")
@@ -179,8 +197,8 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--view", choices=("actuators", "parasitic"), default="actuators",
                    help="all reachable points (a), or only those within the parasitic limit (b)")
     p.add_argument("--load-case", metavar="NAME", help="load case to draw (cloud, planes)")
-    p.add_argument("--max-parasitic", type=_positive("--max-parasitic"), metavar="DEG",
-                   help="limit for --view parasitic (default: the file's)")
+    p.add_argument("--max-parasitic", type=MAX_PARASITIC, metavar="DEG",
+                   help=f"limit for --view parasitic (default: the file's; {MAX_PARASITIC.text})")
 
 
 def _parse_vec(option: str, text: str | None, count: int) -> list[float] | None:
@@ -247,20 +265,29 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     if args.points is not None:
         _require("--points", "pandas",
                  *(["pyarrow"] if Path(args.points).suffix.lower() == ".parquet" else []))
+    from .._files import output_problem, same_file
     from . import workspace as ws
 
     robot = _load(args.design)
     if args.load_cases and (args.force is not None or args.moment is not None):
         raise _usage_error("--load-cases: give either --load-cases or --force/--moment")
-    if not args.step <= 0.05:
-        raise _usage_error(f"--step: must be at most 0.05 m, got {args.step:g}")
     out = Path(args.out)
     if out.suffix.lower() not in (".nc", ".nc4", ".netcdf"):
         raise _usage_error(f"--out: expected a NetCDF file name ending in .nc, got {args.out!r}")
-    if not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise _usage_error(f"--out: directory {str(out.parent)!r} does not exist")
     if args.points is not None and Path(args.points).suffix.lower() not in (".csv", ".parquet"):
         raise _usage_error(f"--points: expected a .csv or .parquet file, got {args.points!r}")
+    for option, path in (("--out", args.out), ("--points", args.points)):
+        problem = None if path is None else output_problem(path)
+        if problem:
+            raise _usage_error(f"{option}: {problem}")
+    if args.points is not None and same_file(args.points, args.out):
+        raise _usage_error(f"--points: {args.points!r} is also --out")
+    radius = args.max_radius if args.max_radius is not None else ws._default_radius(robot)
+    side = 2 * int(math.floor(radius / args.step + 1e-9)) + 1
+    if side > MAX_GRID_SIDE:
+        raise _usage_error(f"--step: {args.step:g} m makes a {side} x {side} grid within "
+                           f"--max-radius {radius:.3g} m; at most {MAX_GRID_SIDE} points "
+                           "across: raise --step or lower --max-radius")
     force = _parse_vec("--force", args.force, 3)
     moment = _parse_vec("--moment", args.moment, 3)
     orientation = _parse_vec("--orientation", args.orientation, 4)
@@ -301,16 +328,19 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     try:
         from ..io.results import StoreMismatchError
 
-        ds = _api(options, ws.workspace, robot, zs, args.step, force=force, moment=moment,
+        def run_workspace(*a: Any, **kw: Any) -> Any:
+            try:
+                return ws.workspace(*a, **kw)
+            except StoreMismatchError as exc:  # a ValueError: keep it from _api's naming
+                raise _usage_error(f"--out: {exc}; pass --fresh to discard them") from None
+
+        ds = _api(options, run_workspace, robot, zs, args.step, force=force, moment=moment,
                   load_cases=cases, max_parasitic=math.radians(args.max_parasitic),
                   limits=limits, max_condition=args.max_condition,
                   max_iterations=args.max_iterations, max_jacobians=args.max_jacobians,
                   stall_limit=args.stall_limit, max_radius=args.max_radius,
                   orientation=orientation, seed_search=args.seed_search, jobs=args.jobs,
                   store=store, fresh=args.fresh, progress=update)
-    except StoreMismatchError:
-        raise _usage_error(f"--out: {store} holds planes of a run with other parameters; "
-                           "pass --fresh to discard them") from None
     except KeyboardInterrupt:
         print(f"{_PROG}: interrupted: the finished planes are in {store}; run the same "
               "command again to resume", file=sys.stderr)
@@ -352,11 +382,16 @@ def cmd_workspace_plot(args: argparse.Namespace) -> int:
         raise _usage_error(f"WS.nc: {exc}") from None
     if "stop_reason" not in ds or "parasitic_angle" not in ds:
         raise _usage_error(f"WS.nc: {path} is not a pcmkit workspace file")
+    from .._files import output_problem, same_file
+
     out = Path(args.out) if args.out else path.with_suffix(".png")
     if out.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise _usage_error(f"--out: expected a .png, .pdf or .svg file, got {str(out)!r}")
-    if not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise _usage_error(f"--out: directory {str(out.parent)!r} does not exist")
+    problem = output_problem(out)
+    if problem:
+        raise _usage_error(f"--out: {problem}")
+    if same_file(out, path):
+        raise _usage_error(f"--out: {str(out)!r} is also WS.nc")
     multi = "load_case" in ds.dims
     names = [str(v) for v in ds["load_case"].values] if multi else []
     if args.load_case is not None and args.load_case not in names:

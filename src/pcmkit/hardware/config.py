@@ -355,7 +355,7 @@ def load_hardware(path: str | os.PathLike[str]) -> HardwareConfig:
         raise HardwareError(source, [("", f"cannot read the file: {exc.strerror or exc}")]) \
             from None
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # a BOM, as an editor on Windows may write, is dropped
     except UnicodeDecodeError as exc:
         raise HardwareError(source, [("", f"not a UTF-8 text file ({exc.reason})")]) from None
     return loads_hardware(text, source)

@@ -64,6 +64,9 @@ _LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
 _ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 _TIME_UNITS = {"s": 1.0, "ms": 1e-3}
 _QUAT = ("q0", "q1", "q2", "q3")
+#: Smallest time step between path rows, s (the files hold 12 significant digits).
+MIN_PATH_STEP_S = 1e-6
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _COLUMN = re.compile(r"^(?P<name>t|x|y|z|rho_(?P<index>\d+))(?:_(?P<unit>[A-Za-z]+))?$")
 
 
@@ -178,6 +181,8 @@ def read_text(path: str | os.PathLike) -> str:
     ...     print(exc)
     /no/such/file.csv: no such file
     """
+    if not os.fspath(path).strip():
+        raise FileFormatError(path, "empty file name")
     try:
         with open(path, encoding="utf-8-sig", newline="") as fh:
             return fh.read()
@@ -200,11 +205,14 @@ def _read_rows(path: str | os.PathLike) -> tuple[list[str], int, list[tuple[int,
     header: list[str] | None = None
     header_line = 0
     rows: list[tuple[int, list[str]]] = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in enumerate(_LINE_BREAK.split(text), start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
-        fields = next(csv.reader([raw]))
+        try:
+            fields = next(csv.reader([raw]))
+        except csv.Error as exc:  # e.g. a field over the csv module's size limit
+            raise FileFormatError(path, f"not a CSV row ({exc})", line=lineno) from None
         if header is None:
             header = [f.strip() for f in fields]
             header_line = lineno
@@ -242,12 +250,18 @@ def _table(path, header: list[str], rows: list[tuple[int, list[str]]]) -> NDArra
     return out
 
 
-def _check_time(path, t: NDArray, lines: Sequence[int], column: str) -> None:
+def _check_time(path, t: NDArray, lines: Sequence[int], column: str,
+                min_step: float = 0.0) -> None:
     for k in range(1, len(t)):
         if not t[k] > t[k - 1]:
             raise FileFormatError(
                 path, f"time {t[k]:.9g} is not after the previous row's {t[k - 1]:.9g} "
                 "(time must increase strictly)", line=lines[k], column=column)
+        if t[k] - t[k - 1] < min_step:
+            raise FileFormatError(
+                path, f"time {t[k]:.12g} s is {t[k] - t[k - 1]:.3g} s after the previous "
+                f"row's: rows must be at least {min_step:g} s apart", line=lines[k],
+                column=column)
 
 
 def _duplicates(path, header: list[str], header_line: int) -> None:
@@ -478,7 +492,7 @@ def read_path_csv(path: str | os.PathLike, input_units: Sequence[str] | None = N
     data = _table(path, header, rows) * scale
     lines = [ln for ln, _ in rows]
     t = data[:, time_col]
-    _check_time(path, t, lines, header[time_col])
+    _check_time(path, t, lines, header[time_col], MIN_PATH_STEP_S)
     orientation = None
     if q_cols:
         q = data[:, [q_cols[k] for k in _QUAT]]

@@ -262,6 +262,7 @@ class PlaneStore:
                  fresh: bool = False) -> None:
         self.directory = Path(directory)
         self.manifest = json.loads(json.dumps(dict(manifest), sort_keys=True))
+        self.discarded: list[str] = []
         if fresh and self.directory.exists():
             self.remove()
         self.directory.mkdir(parents=True, exist_ok=True)
@@ -269,12 +270,13 @@ class PlaneStore:
         if mfile.exists():
             try:
                 old = json.loads(mfile.read_text(encoding="utf-8"))
-            except (OSError, json.JSONDecodeError):
-                old = None
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+                raise StoreMismatchError(
+                    f"{self.directory}: its {self.MANIFEST} cannot be read (damaged or "
+                    f"truncated: {exc}), so its planes cannot be matched to this run") from None
             if old != self.manifest:
                 raise StoreMismatchError(
-                    f"{self.directory} holds planes of a run with other parameters; remove it "
-                    "or start afresh")
+                    f"{self.directory} holds planes of a run with other parameters")
             for stale in self.directory.glob(".*.tmp*"):  # left by a killed run
                 stale.unlink(missing_ok=True)
         else:
@@ -307,6 +309,32 @@ class PlaneStore:
         """Read one unit back (a dict of arrays)."""
         with np.load(self._file(key), allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
+
+    def read_valid(self) -> dict[str, dict[str, NDArray]]:
+        """Every unit that can be read back, by key; a damaged file is deleted (and so
+        computed again), its key listed in :attr:`discarded`.
+
+        Examples
+        --------
+        >>> import pathlib, tempfile
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     store = PlaneStore(pathlib.Path(d) / "parts", {"step": 0.01})
+        ...     store.write("a", {"x": np.arange(3)})
+        ...     _ = (pathlib.Path(d) / "parts" / "b.npz").write_bytes(b"PK\x03\x04 cut")
+        ...     sorted(store.read_valid()), store.discarded
+        (['a'], ['b'])
+        """
+        import zipfile
+
+        good: dict[str, dict[str, NDArray]] = {}
+        self.discarded: list[str] = []
+        for key in self.keys():
+            try:
+                good[key] = self.read(key)
+            except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile):
+                self._file(key).unlink(missing_ok=True)
+                self.discarded.append(key)
+        return good
 
     def remove(self) -> None:
         """Delete the directory and everything in it."""
