@@ -68,6 +68,7 @@ class _Layout:
     reduced: NDArray[np.int64]        # (N,)
     attach: NDArray[np.float64]       # (N, 3)
     attach_R: NDArray[np.float64]     # (N, 3, 3)
+    joint_axis: NDArray[np.float64]   # (N, 3) distal joints' mounting axes, platform frame
     base_q: NDArray[np.float64]       # (N, 4)
     rod_input: NDArray[np.int64]      # (N,)
     rod_length: NDArray[np.float64]   # (N,) NaN where the input is the length
@@ -281,6 +282,7 @@ def _compile(design: Design) -> _Layout:
     reduced = np.zeros(N, dtype=np.int64)
     attach = np.zeros((N, 3))
     attach_R = np.zeros((N, 3, 3))
+    joint_axis = np.zeros((N, 3))
     base_q = np.zeros((N, 4))
     rod_input = np.zeros(N, dtype=np.int64)
     rod_length = np.full(N, np.nan)
@@ -326,6 +328,7 @@ def _compile(design: Design) -> _Layout:
             Bm[i] = np.eye(3)
         attach[i] = rod.attachment
         attach_R[i] = matrix_from_quaternion(rod.attachment_orientation)
+        joint_axis[i] = rod.mounting_axis
         rod_input[i] = rod.actuator
         act = design.actuators[rod.actuator]
         off = np.asarray(rod.offset, dtype=float)
@@ -352,14 +355,15 @@ def _compile(design: Design) -> _Layout:
         lengths = [float(np.mean([a.home for a in design.actuators]))]
     Ls = float(np.mean(lengths))
     wplat = design.platform_mass * g if opts.self_weight else np.zeros(3)
-    for a in (prm, Bm, attach, attach_R, base_q, origin, direction, normal, arm, outer, stiff,
-              section, strain_limit, stress_limit):
+    for a in (prm, Bm, attach, attach_R, joint_axis, base_q, origin, direction, normal, arm,
+              outer, stiff, section, strain_limit, stress_limit):
         a.setflags(write=False)
     return _Layout(
         n_rods=N, n_segments=opts.segments, n_steps=opts.steps_per_segment,
         jac_steps=jacobian_steps(opts.steps_per_segment), prm=prm, Bm=Bm,
         nz=nz, z_off=z_off, n_z=int(nz.sum()), joint=joint, reduced=reduced, attach=attach,
-        attach_R=attach_R, base_q=base_q, rod_input=rod_input, rod_length=rod_length, Ls=Ls,
+        attach_R=attach_R, joint_axis=joint_axis, base_q=base_q, rod_input=rod_input,
+        rod_length=rod_length, Ls=Ls,
         kind=kind, origin=origin, direction=direction, normal=normal, arm=arm,
         outer_radius=outer, stiffness=stiff, gravity_force=wplat, section=section,
         strain_limit=strain_limit, stress_limit=stress_limit,

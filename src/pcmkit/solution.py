@@ -117,7 +117,8 @@ class Solution:
     force, moment : (3,) external load at the platform reference point (N, N m).
     rods : tuple of RodState
     tip_forces, tip_moments : (N, 3) n_i(L), m_i(L).
-    joint_tilt : (N,) angle between each rod's tip tangent and its platform joint axis, rad.
+    joint_tilt : (N,) angle between each rod's tip tangent and its distal joint's mounting axis
+        (``RodSpec.mounting_axis``, turned with the platform), rad.
     max_strain : (N,) maximum bending strain per rod.
     max_stress : (N,) maximum von Mises stress per rod, Pa.
     strain_limit, stress_limit : (N,) the material limits of each rod from the design (NaN if

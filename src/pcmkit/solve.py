@@ -1213,7 +1213,7 @@ def _build_solution(robot, res: _NewtonResult, prob: _Problem, iterations: int,
     q = np.empty(4)
     jt = np.empty(lay.n_rods)
     # re-orthonormalised rotation (products of exponentials drift by ~1e-16 per step)
-    parasitic, tilt = K.solution_summary(st.rotation, tips, lay.attach_R, R, q, jt)
+    parasitic, tilt = robot._kern.solution_summary(st.rotation, tips, lay.joint_axis, R, q, jt)
     frozen.rotation = R
 
     def data():

@@ -24,7 +24,8 @@ def _keops(**changes):
 
 @pytest.fixture(scope="module")
 def clamped():
-    return _keops(distal_joint="clamped", tilt_limit=None)
+    # a clamped joint has no mounting axis of its own (its frame is attachment_orientation)
+    return _keops(distal_joint="clamped", tilt_limit=None, joint_axis=None)
 
 
 def test_clamped_distal_joints_hold_the_rod_frame(clamped):
@@ -58,7 +59,9 @@ def test_symmetric_clamped_keops_is_level(clamped):
 
 
 def test_free_twist_distal_joint_aligns_tangent_and_carries_no_torsion():
-    robot = _keops(distal_joint="clamped_free_twist", tilt_limit=None)
+    # held along the platform's z axis: the home-rod mounting axis of the spherical joints
+    # would contradict it
+    robot = _keops(distal_joint="clamped_free_twist", tilt_limit=None, joint_axis=None)
     sol = robot.forward([0.3, 0.33, 0.28], force=[0, 0, 20])
     assert sol.converged, sol.message
     axis = sol.rotation_matrix[:, 2]

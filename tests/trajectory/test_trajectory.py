@@ -243,8 +243,9 @@ def test_stroke_violation(keops):
 
 
 def test_strain_and_joint_tilt_limits_from_the_design(keops_x, design_file):
+    # mounted along the home rods, the joints tilt by a few degrees on this +-30 mm path
     path = design_file("keops-delta", {"strain_limit = 0.04": "strain_limit = 0.0013",
-                                       "tilt_limit_deg = 30.0": "tilt_limit_deg = 22.5"})
+                                       "tilt_limit_deg = 30.0": "tilt_limit_deg = 5.0"})
     robot = pcmkit.load_design(path)
     traj = tr.solve_trajectory(robot, keops_x.path, rate=25.0, singularity=None)
     checks = {v.check for v in traj.violations}

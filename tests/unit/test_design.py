@@ -308,6 +308,7 @@ def test_round_trip_of_changed_options_and_general_section(tmp_path):
         section=section,
         distal_joint="clamped",
         tilt_limit=None,
+        joint_axis=None,  # a clamped joint's frame is its attachment_orientation
         attachment_orientation=(0.0, 1.0, 0.0, 0.0),
     )
     design = dataclasses.replace(
@@ -624,3 +625,75 @@ section = "r1"
         full.rods
     )
     assert design.home_inputs == (0.3, 0.3, 0.3)
+
+
+# ----------------------------------------------------------------------------------------------
+# joint mounting axes
+# ----------------------------------------------------------------------------------------------
+
+HOME = '\njoint_axis = "home"'  # the [delta] key (the notes mention it too)
+
+
+@pytest.mark.parametrize("name", [n for n in EXPECTED_BUILTINS if n.endswith("-delta")])
+def test_builtin_delta_joints_are_mounted_along_the_home_rods(name):
+    assert 'joint_axis = "home"' in builtin_text(name)
+    design = load_builtin(name)
+    assert "mounting axis" in design.notes and "home" in design.notes
+    for rod in design.rods:
+        axis = np.array(rod.joint_axis)
+        assert rod.mounting_axis == rod.joint_axis
+        assert np.linalg.norm(axis) == pytest.approx(1.0, abs=1e-15)
+        # in the vertical plane through the rod's horizontal offset, leaning along it
+        base = np.array(design.actuators[rod.actuator].moving_point(design.home_inputs[0]))
+        w = (np.array(rod.attachment) - base - np.array(rod.offset))[:2]
+        assert abs(axis[0] * w[1] - axis[1] * w[0]) < 1e-15
+        assert axis[:2] @ w > 0 and axis[2] > 0
+
+
+def test_delta_joint_axis_as_a_vector(tmp_path):
+    text = keops().replace(HOME, "\njoint_axis = [0.0, 0.6, 0.8]")
+    design = loads_design(text)
+    for k, az in enumerate(AZIMUTHS):
+        e_r, e_t, e_z = frame(az)
+        for sign, rod in zip((1.0, -1.0), design.rods[2 * k:2 * k + 2], strict=True):
+            np.testing.assert_allclose(rod.joint_axis, sign * 0.6 * e_t + 0.8 * e_z, atol=1e-15)
+    normal = loads_design(keops().replace(HOME, "\njoint_axis = [0, 0, 1]"))
+    assert all(rod.mounting_axis == (0.0, 0.0, 1.0) for rod in normal.rods)
+    # left out: mounted along the home rods
+    assert loads_design(keops().replace(HOME, "")) == load_builtin("keops-delta")
+
+
+def test_bad_joint_axes(tmp_path):
+    for value, fragment in (('"up"', 'must be "home"'), ("[0.0, 0.0, 2.0]", "unit vector"),
+                            ("[0.0, 1.0]", 'must be "home"'), ('[0.0, "a", 1.0]', "number")):
+        err = error_of(tmp_path, keops().replace(HOME, f"\njoint_axis = {value}"))
+        path = "delta.joint_axis[1]" if '"a"' in value else "delta.joint_axis"
+        assert_problem(err, path, fragment)
+    err = error_of(tmp_path, keops().replace("azimuths_deg = [0.0, 120.0, 240.0]",
+                                             "azimuths_deg = [0.0, 100.0, 240.0]"))
+    assert_problem(err, "delta.joint_axis", "120 deg apart", "unit vector")
+    top = "\nplatform_mass = 0.0 "
+    err = error_of(tmp_path, keops().replace(top, "\nhome_inputs = [0.3, 0.3, 0.35]" + top))
+    assert_problem(err, "delta.joint_axis", "home inputs equal")
+    err = error_of(tmp_path, keops().replace(top, "\nhome_position = [0.0, 0.0, 0.46]" + top))
+    assert_problem(err, "delta.joint_axis", "home_inputs")
+    clamped = keops().replace('distal_joint = "spherical"', 'distal_joint = "clamped"').replace(
+        "tilt_limit_deg = 30.0", "")
+    assert_problem(error_of(tmp_path, clamped), "delta.joint_axis", "only to distal_joint")
+    # generic form: a unit vector, per rod; a free-twist joint's axis is its attachment z axis
+    text = generic()
+    line = next(ln for ln in text.splitlines() if ln.startswith("joint_axis = "))
+    err = error_of(tmp_path, text.replace(line, "joint_axis = [0.5, 0.5, 0.5]", 1))
+    assert_problem(err, "rods[0].joint_axis", "unit vector")
+    sg = builtin_text("stewart-gough").replace(
+        "attachment_orientation = [1.0, 0.0, 0.0, 0.0]",
+        "attachment_orientation = [1.0, 0.0, 0.0, 0.0]\njoint_axis = [0.6, 0.0, 0.8]", 1)
+    assert_problem(error_of(tmp_path, sg), "rods[0].joint_axis", "clamped_free_twist",
+                   "z axis of attachment_orientation")
+    same = builtin_text("stewart-gough").replace(
+        "attachment_orientation = [1.0, 0.0, 0.0, 0.0]",
+        "attachment_orientation = [1.0, 0.0, 0.0, 0.0]\njoint_axis = [0.0, 0.0, 1.0]", 1)
+    assert loads_design(same).rods[0].mounting_axis == (0.0, 0.0, 1.0)
+    with pytest.raises(DesignError, match="joint_axis: does not apply to a clamped joint"):
+        dataclasses.replace(load_builtin("keops-delta").rods[0], distal_joint="clamped",
+                            tilt_limit=None)

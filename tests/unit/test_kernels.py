@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -540,3 +542,59 @@ def test_singular_values_match_reference():
         K.sv_all(A, work, out_k)
         REF.sv_all(A, work, out_r)
         np.testing.assert_allclose(out_k, out_r, rtol=1e-12)
+
+
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
+@pytest.mark.parametrize("angle", [0.3, 2.0, 3.1])  # the trace branch, then each diagonal one
+def test_solution_summary_matches_reference(angle):
+    """Orthonormalised rotation, quaternion, joint tilts from the mounting axes, parasitic
+    angle and tilt: compiled kernel and NumPy twin agree."""
+    N = 6
+    for axis in (np.array([1.0, 0.2, 0.1]), np.array([0.1, -1.0, 0.3]),
+                 np.array([0.2, 0.1, 1.0])):
+        R0 = pcmkit.rotations.matrix_from_rotation_vector(angle * _unit(axis))
+        R = R0 + RNG.normal(size=(3, 3)) * 1e-9  # the solver's drift from orthogonality
+        tips = np.stack([_random_state() for _ in range(N)])
+        joint_axis = np.array([_unit(RNG.normal(size=3)) for _ in range(N)])
+        joint_axis.setflags(write=False)  # as the robot's layout
+        out = []
+        for kern in (K, REF):
+            R_out, q, jt = np.empty((3, 3)), np.empty(4), np.empty(N)
+            par, tilt = kern.solution_summary(R, tips, joint_axis, R_out, q, jt)
+            out.append((R_out, q, jt, np.array([par, tilt])))
+        for a, b in zip(*out, strict=True):
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-13)
+        R_out, q, jt, (par, _) = out[0]
+        np.testing.assert_allclose(R_out.T @ R_out, np.eye(3), atol=1e-14)
+        np.testing.assert_allclose(pcmkit.rotations.matrix_from_quaternion(q), R_out,
+                                   atol=1e-13)
+        assert q[0] >= 0 and par == pytest.approx(angle, abs=1e-8)
+        # the tilt is the angle between each tip tangent and the rotated mounting axis
+        for i in range(N):
+            t = pcmkit.rotations.matrix_from_quaternion(tips[i, 3:7])[:, 2]
+            c = np.clip(t @ (R_out @ joint_axis[i]), -1.0, 1.0)
+            assert jt[i] == pytest.approx(np.arccos(c), abs=1e-7)
+
+
+@pytest.mark.parametrize("name", ["keops-delta", "vertical-delta", "horizontal-delta",
+                                  "rotational-delta", "stewart-gough"])
+def test_joint_tilt_is_measured_from_the_mounting_axis(name):
+    robot = pcmkit.load_design(name)
+    lay = robot._layout
+    assert not lay.joint_axis.flags.writeable  # read-only: one compiled copy of the kernels
+    np.testing.assert_array_equal(lay.joint_axis,
+                                  [rod.mounting_axis for rod in robot.design.rods])
+    home = robot.home_solution()
+    # the built-in Delta joints are mounted along the home rods, stewart-gough's along the
+    # platform normal which its free-twist joints hold the rods to: no tilt at home
+    assert home.joint_tilt.max() < 1e-8
+    if name == "keops-delta":
+        # the same design with the platform normal as axis sits at the rods' home angle
+        normal = pcmkit.Robot(dataclasses.replace(robot.design, rods=tuple(
+            dataclasses.replace(r, joint_axis=(0.0, 0.0, 1.0)) for r in robot.design.rods)))
+        angle = np.arccos(np.array([r.mounting_axis[2] for r in robot.design.rods]))
+        np.testing.assert_allclose(normal.home_solution().joint_tilt, angle, atol=1e-7)
+        assert angle.min() > np.radians(20)

@@ -3,6 +3,7 @@ limits, the fold under Fz = 50 N, and option checks."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -120,11 +121,15 @@ def test_a_low_condition_threshold_stops_the_front(keops):
 
 
 def test_design_limits_stop_the_front(keops):
-    ds = workspace(keops, [0.46], 0.02)   # all limits: actuator range, joint tilt, strain
+    # keops-delta's home plane stays within its 30 deg tilt limit (the joints are mounted
+    # along the home rods); with 15 deg the tilt stops the front
+    strict = pcmkit.Robot(dataclasses.replace(keops.design, rods=tuple(
+        dataclasses.replace(r, tilt_limit=math.radians(15.0)) for r in keops.design.rods)))
+    ds = workspace(strict, [0.46], 0.02)   # all limits: actuator range, joint tilt, strain
     plane = ds.isel(z=0)
     reach = plane["reachable"].values
     assert (plane["stop_reason"].values == CODE["joint_tilt"]).any()
-    tilt_limit = max(r.tilt_limit for r in keops.design.rods)
+    tilt_limit = max(r.tilt_limit for r in strict.design.rods)
     assert float(plane["joint_tilt"].values[reach].max()) <= tilt_limit
     lim = keops.input_limits
     inputs = plane["inputs"].values[reach]
@@ -201,9 +206,12 @@ def test_axis_range_finds_the_reachable_heights(keops):
     # unloaded keops-delta, actuator range only: the axis is reachable from about 0.27 m
     # (rho = 0.6 m) to about 0.55 m (straight rods)
     assert 0.25 < z.min() <= 0.32 and 0.50 <= z.max() < 0.60
-    # the design's joint-tilt limit (30 deg) ends the axis lower down
-    z_all = axis_range(keops, 0.05)
-    assert z_all.max() < z.max()
+    # with the joints mounted along the home rods, the design's 30 deg tilt limit does not
+    # shorten the axis; measured from the platform normal (22 deg at home) it did
+    np.testing.assert_array_equal(axis_range(keops, 0.05), z)
+    normal = pcmkit.Robot(dataclasses.replace(keops.design, rods=tuple(
+        dataclasses.replace(r, joint_axis=(0.0, 0.0, 1.0)) for r in keops.design.rods)))
+    assert axis_range(normal, 0.05).max() < z.max()
 
 
 def test_pose_designs_map_a_constant_orientation():

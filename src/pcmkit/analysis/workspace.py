@@ -555,9 +555,9 @@ class _Compiled:
         self.pm_const = (
             lay.kind, lay.rod_input, lay.origin, lay.direction, lay.normal, lay.arm,
             lay.rod_length, lay.base_q, lay.n_steps, lay.prm, lay.Bm, lay.nz, lay.z_off,
-            lay.joint, lay.reduced, lay.attach, lay.attach_R, self.force, self.moment, lay.Ls,
-            self.units, c.icol, c.u_fk, c.u_pose, c.n_principal, lay.outer_radius,
-            lay.section, self.stresses, self.jt_from_tangent)
+            lay.joint, lay.reduced, lay.attach, lay.attach_R, lay.joint_axis, self.force,
+            self.moment, lay.Ls, self.units, c.icol, c.u_fk, c.u_pose, c.n_principal,
+            lay.outer_radius, lay.section, self.stresses, self.jt_from_tangent)
         self.pm_scratch = (
             e((nr, nr + n)), e((nr, nr)), np.zeros(nr, dtype=np.int64), e((6, n + 6)),
             e((n, c.n_principal)), e((6, 6)), e((4, n)), e((3, 3)), self.Js, e((N, kp, 13)),

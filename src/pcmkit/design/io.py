@@ -55,6 +55,9 @@ Generic form (all values SI; angles in rad except fields ending in ``_deg``)::
     attachment = [0.06, 0.05, 0.0]     # platform frame
     attachment_orientation = [1.0, 0.0, 0.0, 0.0]  # default identity
     tilt_limit = 0.5235987755982988    # rad, optional, spherical joints only
+    joint_axis = [-0.35, 0.0, 0.9367496997597597]  # unit, platform frame: the joint's
+                                       # mounting axis (spherical, clamped_free_twist);
+                                       # default the z axis of attachment_orientation
 
 A ``rotary_arm`` actuator has ``axis_point``, ``axis``, ``zero_direction``, ``arm_length`` and
 either ``limits``/``home`` (rad) or ``limits_deg``/``home_deg``; a ``rod_feed`` has ``origin``,
@@ -63,6 +66,7 @@ either ``limits``/``home`` (rad) or ``limits_deg``/``home_deg``; a ``rod_feed`` 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -219,6 +223,7 @@ class _RodFile(_FileModel):
     attachment: Vec3
     attachment_orientation: Quat = Field(default_factory=lambda: list(_IDENTITY))
     tilt_limit: Annotated[float, Strict(), Field(gt=0.0, le=math.pi)] | None = None
+    joint_axis: UnitVec3 | None = None
 
 
 class _ModelFile(_FileModel):
@@ -252,6 +257,7 @@ class _DeltaFile(_FileModel):
     proximal_joint: _Proximal = "clamped"
     distal_joint: _Distal = "spherical"
     tilt_limit_deg: Annotated[float, Strict(), Field(gt=0.0, le=180.0)] | None = None
+    joint_axis: Any = None  # "home" or [3]: checked in _expand_delta, with its own messages
 
 
 class _DesignFile(_FileModel):
@@ -700,7 +706,10 @@ def _reference(
 
 
 def expand_delta(
-    delta: Mapping[str, Any], materials: Mapping[str, Material], sections: Mapping[str, Section]
+    delta: Mapping[str, Any],
+    materials: Mapping[str, Material],
+    sections: Mapping[str, Section],
+    home_inputs: Sequence[float] | None = None,
 ) -> tuple[tuple[Actuator, ...], tuple[RodSpec, ...]]:
     """Expand the ``[delta]`` shorthand into actuators and rods (docs/model.md sections 2.3 and 3).
 
@@ -724,6 +733,14 @@ def expand_delta(
     attachment ``platform_pair_radius e_r +- platform_half_spacing e_t`` (same sign, so each
     pair is a parallelogram), length ``rod_length``.
 
+    A spherical platform joint is mounted along ``joint_axis`` (platform frame): by default
+    ``"home"``, along its rod at the unloaded home pose (the three home inputs equal, the
+    azimuths 120 deg apart: then the platform is centred and level and the axis comes from
+    the rod's planar elastica, :mod:`pcmkit.design._home_axis`), computed once here; or a unit
+    vector ``[a_r, a_t, a_z]`` of components along e_r, e_t, e_z of the rod's actuator, the
+    "-" rod's mirrored (``a_t`` negated) so that each pair stays symmetric; ``[0, 0, 1]`` is
+    the platform normal.
+
     Parameters
     ----------
     delta : mapping
@@ -732,6 +749,9 @@ def expand_delta(
     materials : mapping of str to Material
     sections : mapping of str to Section
         Sections by name (built for the delta's material).
+    home_inputs : sequence of float, optional
+        The design's home inputs if they are not the table's ``home`` (a file's top-level
+        ``home_inputs``); ``joint_axis = "home"`` is computed there.
 
     Returns
     -------
@@ -751,6 +771,8 @@ def expand_delta(
     ...                           {"r1": Section.circular(0.001, m)})
     >>> len(acts), len(rods), acts[0].direction
     (3, 6, (0.0, 0.0, -1.0))
+    >>> [round(math.degrees(math.acos(r.joint_axis[2])), 2) for r in rods[:2]]  # home rods
+    [30.21, 30.21]
     """
     try:
         spec = _DeltaFile.model_validate(dict(delta))
@@ -759,10 +781,79 @@ def expand_delta(
             "<python>", [(_join("delta", p), m) for p, m in _pydantic_problems(exc)]
         ) from None
     problems = _Problems()
-    result = _expand_delta(spec, materials, sections, problems)
+    result = _expand_delta(spec, materials, sections, problems, home_inputs)
     problems.raise_if_any("<python>")
     assert result is not None
     return result
+
+
+def _delta_joint_axis(spec: _DeltaFile, problems: _Problems) -> str | tuple[float, ...] | None:
+    """``delta.joint_axis`` checked: "home", a unit [a_r, a_t, a_z], or None (a problem)."""
+    value = spec.joint_axis
+    if spec.distal_joint != "spherical":
+        if value is not None:
+            problems.add("delta.joint_axis",
+                         f"applies only to distal_joint = 'spherical', not {spec.distal_joint!r}"
+                         " (the other joints are held along the platform's z axis)")
+        return None
+    if value is None or value == "home":
+        return "home"
+    expected = ('must be "home" (along the rod at the home pose) or a unit vector '
+                "[a_r, a_t, a_z] (components along e_r, e_t, e_z of the rod's actuator)")
+    if isinstance(value, str) or not isinstance(value, list | tuple) or len(value) != 3:
+        problems.add("delta.joint_axis", f"{expected}, {_got(value)}")
+        return None
+    for i, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            problems.add(f"delta.joint_axis[{i}]", f"expected a number (int or float), {_got(v)}")
+            return None
+        if not math.isfinite(v):
+            problems.add(f"delta.joint_axis[{i}]", f"must be a finite number, got {v!r}")
+            return None
+    axis = tuple(float(v) for v in value)
+    problem = unit_norm_problem(axis, "vector")
+    if problem:
+        problems.add("delta.joint_axis", problem)
+        return None
+    return axis
+
+
+def _home_axes(
+    spec: _DeltaFile,
+    actuators: Sequence[Actuator],
+    rods: Sequence[RodSpec],
+    home_inputs: Sequence[float] | None,
+    problems: _Problems,
+) -> list[tuple[float, float, float]] | None:
+    """Each rod's tip tangent at the unloaded home pose (``joint_axis = "home"``)."""
+    from ._home_axis import home_joint_axis
+
+    az = sorted(a % 360.0 for a in spec.azimuths_deg)
+    gaps = [az[1] - az[0], az[2] - az[1], az[0] + 360.0 - az[2]]
+    if max(abs(g - 120.0) for g in gaps) > 1e-9:
+        problems.add("delta.joint_axis",
+                     '"home" needs azimuths_deg 120 deg apart (the home platform is then '
+                     f"centred and level), got {_short(spec.azimuths_deg)}; give a unit "
+                     "vector [a_r, a_t, a_z] instead")
+        return None
+    inputs = list(home_inputs) if home_inputs is not None else [a.home for a in actuators]
+    if len(inputs) != len(actuators) or max(inputs) - min(inputs) > 1e-12 * max(
+            1.0, max(abs(v) for v in inputs)):
+        problems.add("delta.joint_axis",
+                     '"home" needs the three home inputs equal (a symmetric home pose), got '
+                     f"{_short(inputs)}; give a unit vector [a_r, a_t, a_z] instead")
+        return None
+    axes = []
+    for i, rod in enumerate(rods):
+        base = [p + o for p, o in zip(actuators[rod.actuator].moving_point(inputs[0]),
+                                      rod.offset, strict=True)]
+        try:
+            axes.append(tuple(float(v) for v in home_joint_axis(base, rod.attachment,
+                                                                rod.length)))
+        except ValueError as exc:
+            problems.add("delta.joint_axis", f'"home": rod {i + 1}: {exc}')
+            return None
+    return axes
 
 
 def _expand_delta(
@@ -770,6 +861,7 @@ def _expand_delta(
     materials: Mapping[str, Material],
     sections: Mapping[str, Section],
     problems: _Problems,
+    home_inputs: Sequence[float] | None = None,
 ) -> tuple[tuple[Actuator, ...], tuple[RodSpec, ...]] | None:
     family = spec.family
     allowed = _DELTA_ALLOWED[family]
@@ -791,6 +883,7 @@ def _expand_delta(
             )
     elif tilt_deg is None:
         tilt_deg = _DEFAULT_TILT_LIMIT_DEG
+    axis_spec = _delta_joint_axis(spec, problems)
     if problems or not (ok_m and ok_s):
         return None
 
@@ -869,6 +962,11 @@ def _expand_delta(
             return None
         actuators.append(actuator)
         for sign in (1.0, -1.0):
+            axis = None
+            if isinstance(axis_spec, tuple):  # the "-" rod's mirrored: pairs stay symmetric
+                a_r, a_t, a_z = axis_spec[0], sign * axis_spec[1], axis_spec[2]
+                axis = tuple(a_r * e_r[c] + a_t * e_t[c] + (a_z if c == 2 else 0.0)
+                             for c in range(3))
             rods.append(
                 RodSpec(
                     actuator=k,
@@ -884,8 +982,14 @@ def _expand_delta(
                     material=material,
                     section=section,
                     tilt_limit=tilt,
+                    joint_axis=axis,
                 )
             )
+    if axis_spec == "home":
+        axes = _home_axes(spec, actuators, rods, home_inputs, problems)
+        if axes is None:
+            return None
+        rods = [dataclasses.replace(r, joint_axis=a) for r, a in zip(rods, axes, strict=True)]
     return tuple(actuators), tuple(rods)
 
 
@@ -962,7 +1066,15 @@ def _build(data: _DesignFile, source: str) -> Design:
         section = section_for(data.delta.section, data.delta.material)
         problems.raise_if_any(source)
         assert section is not None
-        expanded = _expand_delta(data.delta, materials, {data.delta.section: section}, problems)
+        if data.home_position is not None and home_inputs is None:
+            if data.delta.distal_joint == "spherical" and data.delta.joint_axis in (None, "home"):
+                problems.add("delta.joint_axis",
+                             '"home" is computed at the home inputs: give home_inputs (or '
+                             "delta.home) rather than home_position, or a unit vector "
+                             "[a_r, a_t, a_z]")
+                problems.raise_if_any(source)
+        expanded = _expand_delta(data.delta, materials, {data.delta.section: section}, problems,
+                                 home_inputs)
         problems.raise_if_any(source)
         assert expanded is not None
         actuators, rods = expanded
@@ -990,6 +1102,7 @@ def _build(data: _DesignFile, source: str) -> Design:
                         material=materials[rod.material],
                         section=section,
                         tilt_limit=rod.tilt_limit,
+                        joint_axis=None if rod.joint_axis is None else tuple(rod.joint_axis),
                     )
                 )
             except DesignError as err:
@@ -1431,6 +1544,8 @@ def design_to_toml(design: Design) -> str:
         if rod.tilt_limit is not None:
             put("tilt_limit", rod.tilt_limit)
             lines[-1] += f"  # {math.degrees(rod.tilt_limit):g} deg"
+        if rod.joint_axis is not None:
+            put("joint_axis", rod.joint_axis)
     return "\n".join(lines) + "\n"
 
 

@@ -956,7 +956,14 @@ class RodSpec:
     material : Material
     section : Section
     tilt_limit : float or None
-        rad in (0, pi], largest angle of a spherical distal joint; only for spherical joints.
+        rad in (0, pi], largest angle between the rod's tip tangent and the joint's mounting
+        axis (:attr:`mounting_axis`); only for spherical joints.
+    joint_axis : (float, float, float) or None
+        Unit vector, platform frame: the mounting axis of a spherical or clamped_free_twist
+        distal joint (a rod-end bearing's axis, a free-twist joint's twist axis), from which
+        the joint tilt is measured. None: the z axis of ``attachment_orientation``. A
+        clamped_free_twist joint holds the rod along that z axis, so its joint_axis must be
+        that axis; a clamped joint takes none (its frame is ``attachment_orientation``).
 
     Examples
     --------
@@ -964,8 +971,8 @@ class RodSpec:
     >>> rod = RodSpec(actuator=0, offset=(0, 0.05, 0), length=0.7, proximal_joint="clamped",
     ...               distal_joint="spherical", attachment=(0.06, 0.05, 0), material=m,
     ...               section=Section.circular(0.001, m))
-    >>> rod.base_orientation, rod.tilt_limit
-    ((1.0, 0.0, 0.0, 0.0), None)
+    >>> rod.base_orientation, rod.tilt_limit, rod.mounting_axis
+    ((1.0, 0.0, 0.0, 0.0), None, (0.0, 0.0, 1.0))
     """
 
     actuator: int
@@ -979,6 +986,7 @@ class RodSpec:
     material: Material
     section: Section
     tilt_limit: float | None = None
+    joint_axis: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         c = _Checker(self)
@@ -989,7 +997,20 @@ class RodSpec:
         c.string("proximal_joint", choices=PROXIMAL_JOINTS)
         distal = c.string("distal_joint", choices=DISTAL_JOINTS)
         c.vector("attachment", 3)
-        c.vector("attachment_orientation", 4, unit="quaternion")
+        frame = c.vector("attachment_orientation", 4, unit="quaternion")
+        n_problems = len(c.problems)
+        axis = c.vector("joint_axis", 3, optional=True, unit="vector")
+        if axis is not None and len(c.problems) == n_problems:
+            if distal == "clamped":
+                c.add("joint_axis", "does not apply to a clamped joint (its frame is "
+                      "attachment_orientation); give it for spherical or clamped_free_twist")
+            elif distal == "clamped_free_twist" and frame is not None:
+                z = _quaternion_z(frame)
+                if max(abs(a - b) for a, b in zip(axis, z, strict=True)) > UNIT_TOLERANCE:
+                    c.add("joint_axis", "a clamped_free_twist joint holds the rod along the z "
+                          f"axis of attachment_orientation, {_fmt(list(z))}; joint_axis must "
+                          f"be that axis (to {UNIT_TOLERANCE:g}) or be left out, got "
+                          f"{_fmt(list(axis))}")
         if not isinstance(self.material, Material):
             c.add("material", f"expected a Material, got {_type_name(self.material)}")
         if not isinstance(self.section, Section):
@@ -998,6 +1019,30 @@ class RodSpec:
         if tilt is not None and distal is not None and distal != "spherical":
             c.add("tilt_limit", f"applies only to a spherical distal joint, not {distal!r}")
         c.raise_if_any()
+
+    @property
+    def mounting_axis(self) -> tuple[float, float, float]:
+        """Axis of the distal joint in the platform frame: ``joint_axis``, else the z axis of
+        ``attachment_orientation``.
+
+        Examples
+        --------
+        >>> m = Material.isotropic("steel", 200e9, 8000.0, poisson_ratio=0.3)
+        >>> rod = RodSpec(actuator=0, length=0.5, proximal_joint="clamped",
+        ...               distal_joint="spherical", attachment=(0.1, 0, 0), material=m,
+        ...               section=Section.circular(0.001, m), joint_axis=(0.6, 0.0, 0.8))
+        >>> rod.mounting_axis
+        (0.6, 0.0, 0.8)
+        """
+        if self.joint_axis is not None:
+            return self.joint_axis
+        return _quaternion_z(self.attachment_orientation)
+
+
+def _quaternion_z(q: Sequence[float]) -> tuple[float, float, float]:
+    """Third column of the rotation matrix of a unit quaternion (scalar first)."""
+    w, x, y, z = (float(v) for v in q)
+    return (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
 
 
 @dataclass(frozen=True, kw_only=True)

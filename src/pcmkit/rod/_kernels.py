@@ -2175,9 +2175,11 @@ def _polar(A):
 
 
 @njit(**_JIT)
-def solution_summary(R, tips, attach_R, R_out, q_out, joint_tilt):
+def solution_summary(R, tips, joint_axis, R_out, q_out, joint_tilt):
     """Orthonormalised platform rotation, its quaternion (w >= 0) and each rod's joint tilt.
 
+    joint_axis : (N, 3) each distal joint's mounting axis in the platform frame (unit); the
+    joint tilt is the angle between the rod's tip tangent and R_out joint_axis[i].
     Returns (parasitic angle, tilt) in rad.
     """
     # polar factor: Newton-Schulz from a nearly orthogonal R (the solver's products of
@@ -2215,8 +2217,8 @@ def solution_summary(R, tips, attach_R, R_out, q_out, joint_tilt):
         quat_to_rot(tips[i, 3:7], Rt)
         ax = np.empty(3)
         for a in range(3):
-            ax[a] = (Ro[a, 0] * attach_R[i, 0, 2] + Ro[a, 1] * attach_R[i, 1, 2]
-                     + Ro[a, 2] * attach_R[i, 2, 2])
+            ax[a] = (Ro[a, 0] * joint_axis[i, 0] + Ro[a, 1] * joint_axis[i, 1]
+                     + Ro[a, 2] * joint_axis[i, 2])
         c0 = Rt[1, 2] * ax[2] - Rt[2, 2] * ax[1]
         c1 = Rt[2, 2] * ax[0] - Rt[0, 2] * ax[2]
         c2 = Rt[0, 2] * ax[1] - Rt[1, 2] * ax[0]

@@ -106,7 +106,7 @@ def _nanmax_rows(X, out):
 def point_measures(
     nodes, p_plat, R_plat, inputs, tips,
     kind, rod_input, origin, direction, normal, arm, rod_length, base_q, nsteps, prm, Bm, nz,
-    z_off, joint, reduced, attach, attach_R, force, moment, Ls,
+    z_off, joint, reduced, attach, attach_R, joint_axis, force, moment, Ls,
     units, icol, u_fk, u_pose, k_principal, outer_radius, section, stresses, jt_from_tangent,
     R_out, q, joint_tilt, Phi, Ai, piv_ik, T, svT, max_strain, max_stress, dpos, dlength,
     J, LU_fk, piv_fk, P, Tinv, Kst, dq, dpar, Js, Y, strain, curvature, stress, res, defects,
@@ -135,7 +135,7 @@ def point_measures(
     n = J.shape[1] - nr
     Nz = nr - 6
     nc = icol.shape[0]
-    par, tilt = K.solution_summary(R_plat, tips, attach_R, R_out, q, joint_tilt)
+    par, tilt = K.solution_summary(R_plat, tips, joint_axis, R_out, q, joint_tilt)
     R_plat[:, :] = R_out
     scalars[SC_PARASITIC] = par
     scalars[SC_TILT] = tilt

@@ -351,6 +351,39 @@ def predict_state(w, H, nodes, position, R, inputs):
     inputs[:] = v[n + 12:]
 
 
+def solution_summary(R, tips, joint_axis, R_out, q_out, joint_tilt):
+    """Same contract as pcmkit.rod._kernels.solution_summary: the polar factor of R, its
+    quaternion (w >= 0), each rod's joint tilt from R_out joint_axis[i]; (parasitic, tilt)."""
+    U, _, Vt = np.linalg.svd(R)  # the orthogonal polar factor
+    Ro = U @ Vt
+    R_out[:] = Ro
+    # quaternion from the largest of w^2, x^2, y^2, z^2 (numerically safe everywhere)
+    d = np.array([1 + Ro[0, 0] + Ro[1, 1] + Ro[2, 2], 1 + Ro[0, 0] - Ro[1, 1] - Ro[2, 2],
+                  1 - Ro[0, 0] + Ro[1, 1] - Ro[2, 2], 1 - Ro[0, 0] - Ro[1, 1] + Ro[2, 2]])
+    k = int(np.argmax(d))
+    r = 0.5 * np.sqrt(d[k])
+    skew = [Ro[2, 1] - Ro[1, 2], Ro[0, 2] - Ro[2, 0], Ro[1, 0] - Ro[0, 1]]
+    q = np.empty(4)
+    if k == 0:
+        q[:] = r, *(np.array(skew) / (4 * r))
+    else:
+        i = k - 1
+        j, m = (i + 1) % 3, (i + 2) % 3
+        q[0] = skew[i] / (4 * r)
+        q[1 + i] = r
+        q[1 + j] = (Ro[j, i] + Ro[i, j]) / (4 * r)
+        q[1 + m] = (Ro[m, i] + Ro[i, m]) / (4 * r)
+    q *= np.sign(q[0]) if q[0] != 0 else 1.0
+    q_out[:] = q / np.linalg.norm(q)
+    for i in range(tips.shape[0]):
+        t = quat_to_rot(tips[i, 3:7])[:, 2]
+        ax = Ro @ joint_axis[i]
+        joint_tilt[i] = np.arctan2(np.linalg.norm(np.cross(t, ax)), t @ ax)
+    parasitic = 2.0 * np.arctan2(np.linalg.norm(q_out[1:]), abs(q_out[0]))
+    tilt = np.arctan2(np.hypot(Ro[0, 2], Ro[1, 2]), Ro[2, 2])
+    return parasitic, tilt
+
+
 def extrapolation_weights(cs, c_new, order, min_cos, max_ratio, w):
     """Lagrange weights along the straight tail of cs (see the kernel of the same name)."""
     d_new = c_new - cs[-1]
