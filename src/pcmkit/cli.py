@@ -169,9 +169,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     >>> main(["fk", "keops-delta", "--inputs", "0.3,0.3"])
     2
     """
-    args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     try:
+        args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
         args = parser.parse_args(args_list)
         return args.handler(args)
     except UsageError as exc:
@@ -597,6 +597,10 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     ['fk', '--force=-1,0,0', '--json']
     >>> _join_negative_values(["fk", "--force", "--json"])
     ['fk', '--force', '--json']
+    >>> _join_negative_values(["rod", "--length=--"])
+    Traceback (most recent call last):
+    ...
+    pcmkit.cli.UsageError: --length: '--' is not a value
     """
     out: list[str] = []
     i = 0
@@ -605,6 +609,9 @@ def _join_negative_values(argv: list[str]) -> list[str]:
         if token == "--":
             out.extend(argv[i:])
             break
+        if token.startswith("--") and token.endswith("=--"):
+            # argparse would hand the option an empty list instead of a string
+            raise UsageError(f"{token[:-3]}: '--' is not a value")
         nxt = argv[i + 1] if i + 1 < len(argv) else None
         if token in _VALUE_OPTIONS and nxt is not None and _NEGATIVE_VALUE.match(nxt):
             out.append(f"{token}={nxt}")

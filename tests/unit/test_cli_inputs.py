@@ -305,3 +305,18 @@ def test_ellipsoids_plot_without_a_figure_suffix_is_refused(name, tmp_path, caps
 def test_empty_design_name_says_so(command, capsys):
     line = _one_line(capsys, main(command))
     assert "DESIGN: empty" in line
+
+
+@pytest.mark.parametrize("argv", [["rod", "--length=--"], ["workspace", "--z=--"],
+                                  ["path", "keops-delta", "line-x", "--out=--"],
+                                  ["run", "keops-delta", "x.csv", "--log=--"]])
+def test_a_bare_double_dash_value_is_refused(argv, capsys):
+    line = _one_line(capsys, main(argv))
+    assert line.startswith(f"pcmkit: error: {argv[-1][:-3]}: ")
+
+
+def test_run_standalone_refuses_a_bare_double_dash_value(capsys):
+    from pcmkit.drivers.cli import main as run_main
+
+    line = _one_line(capsys, run_main(["keops-delta", "x.csv", "--log=--"]))
+    assert "--log: '--' is not a value" in line

@@ -177,9 +177,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     sub.required = True
     add_parsers(sub)
     args_list = list(sys.argv[1:] if argv is None else argv)
-    args_list = _join(args_list)
     try:
-        args = parser.parse_args(args_list)
+        args = parser.parse_args(_join(args_list))
     except core.UsageError as exc:
         print(f"{_PROG}: error: {core._one_line(str(exc))}", file=sys.stderr)
         return 2
@@ -195,6 +194,8 @@ def _join(argv: list[str]) -> list[str]:
     i = 0
     while i < len(argv):
         tok = argv[i]
+        if tok.startswith("--") and tok.endswith("=--"):
+            raise core.UsageError(f"{tok[:-3]}: '--' is not a value")
         nxt = argv[i + 1] if i + 1 < len(argv) else None
         if tok in VALUE_OPTIONS and nxt is not None and core._NEGATIVE_VALUE.match(nxt):
             out.append(f"{tok}={nxt}")

@@ -429,8 +429,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     add_parsers(sub)
-    args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     try:
+        args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
         args = parser.parse_args(args_list)
         return args.handler(args)
     except UsageError as exc:

@@ -221,8 +221,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _StandaloneParser(prog=_PROG, allow_abbrev=False)
     sub = parser.add_subparsers(dest="command", parser_class=_StandaloneParser)
     add_run_parser(sub)
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = parser.parse_args(["run", *(sys.argv[1:] if argv is None else argv)])
+        bare = next((a for a in argv if a.startswith("--") and a.endswith("=--")), None)
+        if bare is not None:  # argparse would hand the option an empty list
+            raise _Usage(f"{bare[:-3]}: '--' is not a value")
+        args = parser.parse_args(["run", *argv])
     except _Usage as exc:
         print(f"{_PROG}: error: {_one_line(str(exc))} (see '{_PROG} run --help')",
               file=sys.stderr)
