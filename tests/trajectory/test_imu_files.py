@@ -17,7 +17,14 @@ from pcmkit.io import (
     write_mtmanager,
 )
 
-FIXTURE = pathlib.Path(__file__).resolve().parents[1] / "data" / "mtmanager_small.txt"
+DATA = pathlib.Path(__file__).resolve().parents[1] / "data"
+FIXTURE = DATA / "mtmanager_small.txt"
+# written by hand in the two MT Manager layouts (not by write_mtmanager): the same six samples
+# of a sensor turning about its x axis by 1 deg per packet, packet 00001 lost
+OLD_LAYOUT = DATA / "mtmanager_old_mtw.txt"   # flat '// key: value' block, empty SampleTimeFine
+NEW_LAYOUT = DATA / "mtmanager_new_mtw.txt"   # grouped, indented block, SampleTimeFine
+ANGLES_DEG = [0.0, 1.0, 2.0, 3.0, 5.0, 6.0]   # the files' rotations about x (Roll)
+COUNTS = [65533, 65534, 65535, 0, 2, 3]       # and their PacketCounter fields
 
 
 def test_fixture_header_block_and_metadata():
@@ -112,6 +119,118 @@ def test_euler_only_and_matrix_only_exports(tmp_path):
                  + "00002\t200\t" + "\t".join(values) + "\n")
     np.testing.assert_allclose(read_imu(g).quaternion[1], [np.sqrt(0.5), 0, 0, np.sqrt(0.5)],
                                atol=1e-12)
+
+
+def _x_angles(q):
+    return 2.0 * np.arctan2(q[:, 1], q[:, 0])
+
+
+def test_older_layout_with_empty_sample_time_fine_is_timed_by_the_packet_counter():
+    log = read_imu(OLD_LAYOUT)
+    assert log.metadata["start time"] == "Unknown"
+    assert log.metadata["filter profile"] == "human (46.1)"
+    assert log.metadata["firmware version"] == "4.0.2"
+    assert log.update_rate == 100.0 and log.frame is None
+    assert log.time_source == "PacketCounter / Update Rate"
+    assert log.orientation_source == "Mat[1][1]..Mat[3][3]"
+    # the first row has no orientation; 16-bit PacketCounter wraps 65535 -> 00000, 00001 lost
+    unwrapped = np.array(COUNTS) + np.where(np.arange(6) >= 3, 65536, 0)
+    assert log.n_dropped == 1 and log.n_samples == 6 and log.n_missing_packets == 1
+    assert log.packet_counter.tolist() == unwrapped.tolist()
+    np.testing.assert_allclose(log.t, (unwrapped - unwrapped[0]) / 100.0, atol=1e-12)
+    assert log.start_time == pytest.approx(unwrapped[0] / 100.0)
+    np.testing.assert_allclose(_x_angles(log.quaternion), np.radians(ANGLES_DEG), atol=2e-6)
+    np.testing.assert_allclose(log.quaternion[:, 2:], 0.0, atol=1e-12)
+    # the empty UTC columns are kept as NaN, the others as numbers
+    assert np.all(np.isnan(log.extra["UTC_Year"])) and np.all(np.isnan(log.extra["Year"]))
+    np.testing.assert_allclose(log.extra["Gyr_X"], 1.745329)  # 100 deg/s: 1 deg per packet
+
+
+def test_older_layout_matrix_columns_are_column_by_column():
+    from pcmkit.rotations import matrix_from_quaternion
+
+    log = read_mtmanager(OLD_LAYOUT)
+    lines = OLD_LAYOUT.read_text().splitlines()
+    header = lines[5].split("\t")
+    row = lines[8].split("\t")  # packet 65534: 1 deg about x
+    R = np.array([[float(row[header.index(f"Mat[{r}][{c}]")]) for c in (1, 2, 3)]
+                  for r in (1, 2, 3)])
+    assert R[2, 1] > 0 > R[1, 2]  # Mat[3][2] = sin, Mat[2][3] = -sin: a rotation about +x
+    np.testing.assert_allclose(matrix_from_quaternion(log.quaternion[1]), R, atol=2e-6)
+
+
+def test_newer_layout_reads_the_indented_block():
+    log = read_imu(NEW_LAYOUT)
+    assert log.update_rate == 100.0  # '//  Update Rate: 100.0Hz' under '// Device settings:'
+    assert log.frame == "ENU" and log.device_id == "00B4D6D1"
+    assert log.metadata["mt manager version"] == "2022.2.0"
+    assert log.metadata["productcode"] == "MTW2-3A7G6"
+    assert log.time_source == "SampleTimeFine" and log.orientation_source == "Quat_q0..Quat_q3"
+    assert log.n_dropped == 1 and log.n_missing_packets == 1
+    np.testing.assert_allclose(_x_angles(log.quaternion), np.radians(ANGLES_DEG), atol=2e-6)
+    np.testing.assert_allclose(log.extra["Roll"], ANGLES_DEG)
+
+
+def test_both_layouts_give_the_same_samples():
+    old, new = read_imu(OLD_LAYOUT), read_imu(NEW_LAYOUT)
+    np.testing.assert_allclose(old.t, new.t, atol=1e-12)  # 100 Hz counter = 10 kHz ticks
+    np.testing.assert_array_equal(old.packet_counter, new.packet_counter)
+    dots = np.abs(np.einsum("ij,ij->i", old.quaternion, new.quaternion))
+    np.testing.assert_allclose(dots, 1.0, atol=1e-10)
+
+
+def _old_layout(replace: dict[str, str] | None = None, drop_lines: tuple[int, ...] = ()) -> str:
+    lines = OLD_LAYOUT.read_text().splitlines()
+    text = "\n".join(ln for k, ln in enumerate(lines, start=1) if k not in drop_lines) + "\n"
+    for old, new in (replace or {}).items():
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    return text
+
+
+BAD_OLD_LAYOUT = [
+    # the file's line 2 is the update rate: without it the empty SampleTimeFine times nothing
+    (_old_layout(drop_lines=(2,)), 5, "SampleTimeFine",
+     "SampleTimeFine is empty in every row and the '// Update Rate: ...Hz' line"),
+    (_old_layout({"PacketCounter\tSampleTimeFine": "Counter\tSampleTimeFine"}), 6,
+     "SampleTimeFine", "no PacketCounter column"),
+    (_old_layout({"\n65534\t": "\n6553x\t"}), 9, "PacketCounter", "'6553x' is not a number"),
+    (_old_layout({"\n00002\t": "\n70002\t"}), 12, "PacketCounter",
+     "70002 is not a 16-bit packet count (0..65535)"),
+    (_old_layout({"\n00000\t": "\n65535\t"}), 11, "PacketCounter", "packet 65535 repeats"),
+    (_old_layout({"\n00000\t": "\n65534\t"}), 11, "PacketCounter",
+     "packet 65534 is not after the previous row's 65535"),
+    (_old_layout({"0.999391\t0.034899": "0.999391\t0.5"}), 10, "Mat[1][1]",
+     "not a rotation matrix"),
+    (_old_layout({"-0.010844\t9.810563\t1.745329": "-0.010844\t9.810563\tnan"}), None, None,
+     None),  # a non-finite value outside time and orientation is only NaN
+]
+
+
+@pytest.mark.parametrize(("content", "line", "column", "fragment"), BAD_OLD_LAYOUT)
+def test_bad_files_in_the_older_layout(tmp_path, content, line, column, fragment):
+    f = tmp_path / "MT_012005D6_031-000_00B421AF.txt"
+    f.write_text(content)
+    if fragment is None:
+        assert np.isnan(read_imu(f).extra["Gyr_X"][0])
+        return
+    with pytest.raises(FileFormatError) as info:
+        read_imu(f)
+    err = info.value
+    assert (err.path, err.line, err.column) == (str(f), line, column), str(err)
+    assert str(err).startswith(f"{f}: line {line}, column {column!r}: ") and fragment in str(err)
+
+
+def test_empty_orientation_throughout_names_the_column(tmp_path):
+    rows = OLD_LAYOUT.read_text().splitlines()
+    blanked = [r if k < 6 else "\t".join(r.split("\t")[:20] + [""] * 9)
+               for k, r in enumerate(rows)]
+    f = tmp_path / "no_orientation.txt"
+    f.write_text("\n".join(blanked) + "\n")
+    with pytest.raises(FileFormatError) as info:
+        read_imu(f)
+    assert (info.value.line, info.value.column) == (6, "Mat[1][1]")
+    assert "no sample has both a time and an orientation (7 data rows)" in str(info.value)
 
 
 HEAD = "// Update Rate: 100.0Hz\n"

@@ -2,12 +2,25 @@
 
 **MT Manager text export** (``File > Export`` of an ``.mtb`` recording, tab-separated):
 
-* a block of comment lines starting with ``//`` (``// Update Rate: 100.0Hz``,
-  ``// Filter Profile: ...``, device id, coordinate system, ...); any ``key: value`` lines are
-  kept in :attr:`ImuLog.metadata`, and the update rate, the coordinate system (ENU, NED or
-  NWU) and the device id are recognised;
+* a block of comment lines starting with ``//``, in one of two layouts. The older one (MT
+  Manager 4, also the form OpenSim's Xsens reader takes) is flat::
+
+      // Start Time: Unknown
+      // Update Rate: 100.0Hz
+      // Filter Profile: human (46.1)
+      // Option Flags: AHS Disabled ICC Disabled
+      // Firmware Version: 4.0.2
+
+  the newer one groups indented entries under headings (``// General information:``,
+  ``//  MT Manager version: ...``, ``// Device information:``, ``//  DeviceId: ...``,
+  ``// Device settings:``, ``//  Update Rate: 100.0Hz``, ``// Coordinate system: ENU``). In
+  both, any ``key: value`` line is kept in :attr:`ImuLog.metadata` (keys lower case, the
+  first of a repeated key), and the update rate, the coordinate system (ENU, NED or NWU) and
+  the device id are recognised;
 * one header row naming the columns, then one row per sample. Only the outputs selected in
-  MT Manager appear; a value that was not available in a packet is an empty field.
+  MT Manager appear; a value that was not available in a packet is an empty field (the older
+  layout exported from MTw recordings leaves ``SampleTimeFine`` and the UTC columns empty in
+  every row). A trailing tab at the end of a row is allowed.
 
 Columns used (others, e.g. ``Acc_X``, ``Gyr_Y``, ``Mag_Z``, ``Status``, are kept as numbers
 in :attr:`ImuLog.extra`, blank -> NaN):
@@ -22,10 +35,11 @@ in :attr:`ImuLog.extra`, blank -> NaN):
 ``Mat[r][c]``                         the same orientation as a rotation matrix
 ===================================== ==========================================================
 
-The time of a sample is ``SampleTimeFine / 10000`` s, or, without it, the unwrapped
-``PacketCounter`` divided by the ``// Update Rate`` of the header. The orientation comes
-from the quaternion, else the Euler angles, else the matrix. Rows whose time or orientation
-is blank are dropped and counted (:attr:`ImuLog.n_dropped`).
+The time of a sample is ``SampleTimeFine / 10000`` s; without that column, or when it is
+empty in every row, the unwrapped ``PacketCounter`` divided by the ``// Update Rate`` of the
+header (:attr:`ImuLog.time_source` says which). The orientation comes from the quaternion,
+else the Euler angles, else the matrix. Rows whose time or orientation is blank are dropped
+and counted (:attr:`ImuLog.n_dropped`).
 
 **Generic CSV** (comma-separated, header with units): ``t_s`` (or ``t_ms``), then either
 ``q0,q1,q2,q3`` (scalar first) or ``roll_deg,pitch_deg,yaw_deg`` (or ``_rad``; Z-Y-X as
@@ -285,6 +299,19 @@ def read_mtmanager(path: str | os.PathLike) -> ImuLog:
     ...     log = read_mtmanager(f)
     >>> log.t.tolist(), log.packet_counter.tolist(), log.n_dropped, log.update_rate
     ([0.0, 0.01], [65536, 65537], 1, 100.0)
+
+    The older layout with ``SampleTimeFine`` empty throughout is timed by the packet counter:
+
+    >>> text = ("// Start Time: Unknown\\n// Update Rate: 100.0Hz\\n"
+    ...         "PacketCounter\\tSampleTimeFine\\tQuat_q0\\tQuat_q1\\tQuat_q2\\tQuat_q3\\n"
+    ...         "65535\\t\\t1.0\\t0.0\\t0.0\\t0.0\\n"
+    ...         "00001\\t\\t1.0\\t0.0\\t0.0\\t0.0\\n")
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     f = pathlib.Path(d) / "old.txt"
+    ...     _ = f.write_text(text)
+    ...     log = read_mtmanager(f)
+    >>> log.t.tolist(), log.time_source, log.n_missing_packets
+    ([0.0, 0.02], 'PacketCounter / Update Rate', 1)
     """
     text = read_text(path)
     metadata: dict[str, str] = {}
@@ -395,11 +422,22 @@ def read_mtmanager(path: str | os.PathLike) -> ImuLog:
                 r = int(idx[dup[0] + 1])
                 raise FileFormatError(path, f"packet {int(pc[r])} repeats the previous row's",
                                       line=int(lines[r]), column="PacketCounter")
+            # more than half the counter's range between two rows: it went back, not around
+            back = np.flatnonzero(step > _PACKET_WRAP // 2)
+            if back.size:
+                r, p = int(idx[back[0] + 1]), int(idx[back[0]])
+                raise FileFormatError(path, f"packet {int(pc[r])} is not after the previous "
+                                      f"row's {int(pc[p])} (the counter goes back; it wraps "
+                                      "from 65535 to 0)", line=int(lines[r]),
+                                      column="PacketCounter")
             n_missing = int(np.sum(step - 1))
             counter_all[idx] = raw_pc[0] + np.concatenate([[0], np.cumsum(step)])
         counter = counter_all
 
-    if "SampleTimeFine" in col:
+    # an exported but empty SampleTimeFine (older layout, MTw recordings) times nothing
+    has_stf = "SampleTimeFine" in col and bool(np.isfinite(data[:, col.get(
+        "SampleTimeFine", 0)]).any())
+    if has_stf:
         stf = data[:, col["SampleTimeFine"]]
         idx = np.flatnonzero(np.isfinite(stf))
         t_all = np.full(K, np.nan)
@@ -422,12 +460,19 @@ def read_mtmanager(path: str | os.PathLike) -> ImuLog:
         time_source = "SampleTimeFine"
     elif counter is not None:
         if rate is None:
-            raise FileFormatError(path, "no time: SampleTimeFine is not exported and the "
+            why = ("is empty in every row" if "SampleTimeFine" in col else "is not exported")
+            raise FileFormatError(path, f"no time: SampleTimeFine {why} and the "
                                   "'// Update Rate: ...Hz' line that would time PacketCounter "
-                                  "is missing", line=header_line)
+                                  "is missing", line=header_line,
+                                  column="SampleTimeFine" if "SampleTimeFine" in col
+                                  else "PacketCounter")
         t_all = np.where(counter >= 0, counter, np.nan).astype(float)
         t_unit = 1.0 / rate
         time_source = "PacketCounter / Update Rate"
+    elif "SampleTimeFine" in col:
+        raise FileFormatError(path, "no time: empty in every row, and there is no PacketCounter "
+                              "column to time the samples with the '// Update Rate'",
+                              line=header_line, column="SampleTimeFine")
     else:
         raise FileFormatError(path, "no time column: expected SampleTimeFine (10 kHz ticks) "
                               "or PacketCounter (with a '// Update Rate: ...Hz' line)",
@@ -437,8 +482,12 @@ def read_mtmanager(path: str | os.PathLike) -> ImuLog:
     keep = np.isfinite(t_all) & np.all(np.isfinite(o), axis=1)
     n_dropped = int(K - keep.sum())
     if not keep.any():
+        blank = ("PacketCounter" if time_source.startswith("PacketCounter") else time_source) \
+            if not np.isfinite(t_all).any() else next(
+                (c for c in orient_cols if not np.isfinite(data[:, col[c]]).any()), None)
+        why = f": {blank} is empty in every row" if blank is not None else ""
         raise FileFormatError(path, f"no sample has both a time and an orientation "
-                              f"({K} data rows)")
+                              f"({K} data rows){why}", line=header_line, column=blank)
     o, t_kept, kept_lines = o[keep], t_all[keep], lines[keep]
     if orient_cols == _QUAT_COLS:
         q = o
