@@ -47,8 +47,10 @@ def _errors(robot, reference):
     assert ik.converged, ik.message
     fk = robot.forward(lengths, force=FORCE, guess=ik)
     assert fk.converged, fk.message
-    R = matrix_from_quaternion(fk.quaternion)
-    angle = math.acos(min(1.0, (np.trace(R.T @ rotation) - 1.0) / 2.0))
+    D = matrix_from_quaternion(fk.quaternion).T @ rotation
+    # rotation angle of D from its skew part: full precision for small angles (acos is not)
+    skew = np.array([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
+    angle = math.atan2(0.5 * np.linalg.norm(skew), 0.5 * (np.trace(D) - 1.0))
     return (np.abs(ik.inputs - lengths).max(), np.abs(fk.position - position).max(), angle)
 
 
