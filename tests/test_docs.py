@@ -155,9 +155,8 @@ def test_every_design_field_is_documented():
 _NUMBER = r"\d+(?:\.\d+)*"
 _CITATION = re.compile(rf"docs/model\.md[\s#]+sections?[\s#]+({_NUMBER}(?:(?:[\s#]*,[\s#]*|"
                        rf"[\s#]+and[\s#]+){_NUMBER})*)")
-# this file names the form it rejects; the kernels' module docstring still says "MODEL.md eq. 14"
-# (docs/model.md section 2.1) and is edited together with the kernels
-_BARE_MODEL_MD_ALLOWED = {"tests/test_docs.py", "src/pcmkit/rod/_kernels.py"}
+# this file names the form it rejects
+_BARE_MODEL_MD_ALLOWED = {"tests/test_docs.py"}
 
 
 def _model_sections() -> set[str]:

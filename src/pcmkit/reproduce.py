@@ -655,8 +655,11 @@ def add_reproduce_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="output directory (default ./reproduction)")
     p.add_argument("--quick", action="store_true",
                    help="coarse grids and few planes (for CI)")
-    p.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help="workspace worker processes (default: 1 with --quick, else all cores)")
+    from .analysis.workspace_cli import JOBS
+
+    p.add_argument("--jobs", type=JOBS, default=None, metavar="N",
+                   help=f"workspace worker processes, {JOBS.text} "
+                        "(default: 1 with --quick, else all cores)")
     p.set_defaults(handler=cmd_reproduce)
     return p
 

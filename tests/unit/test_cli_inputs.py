@@ -252,6 +252,9 @@ def _rod(**changes):
         (["fk", "keops-delta", "--inputs", "0.3,0.3,0.3", "--force", "1e308,0,0"], "--force"),
         (["ik", "keops-delta", "--position", "1e308,0,0"], "--position"),
         (["run", "keops-delta", "{sp}", "--max-lag", "1e308"], "--max-lag"),
+        (["reproduce", "--quick", "--jobs", "0", "--out", "{tmp}/r"], "--jobs"),
+        (["gui", "--port", "70000"], "--port"),
+        (["gui", "--port", "0"], "--port"),
     ],
 )
 def test_out_of_range_numbers_name_the_option_and_range(argv, option, files, capsys,
@@ -289,6 +292,15 @@ def test_hardware_toml_with_a_bom_is_read(tmp_path):
     plain.write_text(text)
     bom.write_bytes(b"\xef\xbb\xbf" + text.encode())
     assert load_hardware(bom).axes == load_hardware(plain).axes
+
+
+def test_design_toml_with_a_bom_is_read(tmp_path):
+    from pcmkit.design import load_builtin, load_design_file, save_design
+
+    plain = save_design(load_builtin("keops-delta"), tmp_path / "k.toml")
+    bom = tmp_path / "k-bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    assert load_design_file(bom) == load_design_file(plain)
 
 
 @pytest.mark.parametrize("name", ["fig", "fig.jpeg"])

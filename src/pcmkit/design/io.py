@@ -1225,7 +1225,7 @@ def load_design_file(path: str | os.PathLike[str]) -> Design:
     except OSError as exc:
         raise DesignError(source, [("", f"cannot read file: {exc.strerror or exc}")]) from None
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # a BOM, as some Windows editors write, is not content
     except UnicodeDecodeError as exc:
         raise DesignError(source, [("", f"not UTF-8 text (byte {exc.start})")]) from None
     return loads_design(text, source)

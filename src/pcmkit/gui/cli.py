@@ -16,6 +16,10 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .._cliargs import Range
+
+PORT = Range("--port", 1, 65535, integer=True)
+
 
 def add_gui_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``gui`` subcommand; its handler (``args.handler(args)``) returns an exit code."""
@@ -27,7 +31,7 @@ def add_gui_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentP
                    help="built-in design name or TOML file shown first (default keops-delta)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (default 127.0.0.1: this machine only)")
-    p.add_argument("--port", type=int, default=8050, help="port (default 8050)")
+    p.add_argument("--port", type=PORT, default=8050, help=f"port, {PORT.text} (default 8050)")
     p.set_defaults(func=gui_command, handler=gui_command)
     return p
 

@@ -22,7 +22,7 @@ vector in the *body* frame: q -> q (x) exp(dtheta/2)), ``dn`` (3), ``dm`` (3). A
 transition matrix ``Phi`` is 12 x 13: rows are xi at the segment end, columns xi at its start
 plus one last column, the derivative with respect to the segment length.
 
-Equations (Kirchhoff, MODEL.md eq. 14 with the moment m as state; Cosserat adds v)::
+Equations (docs/model.md section 2.1: Kirchhoff with the moment m as state; Cosserat adds v)::
 
     u  = K_BT^-1 R^T m,   v = e3 (Kirchhoff) or K_SE^-1 R^T n + e3 (Cosserat)
     p' = R v,   q' = 1/2 q (x) [0, u],   n' = -f,   m' = -p' x n
