@@ -269,6 +269,24 @@ def test_hardware_files_for_run(data, stubs):
     _fuzz_file("rig.toml", data, argv)
 
 
+def _design_text() -> str:
+    from pcmkit.design import load_builtin, save_design
+
+    with tempfile.TemporaryDirectory() as d:
+        return save_design(load_builtin("keops-delta"),
+                           pathlib.Path(d) / "k.toml").read_text(encoding="utf-8")
+
+
+DESIGN = _design_text()
+
+
+@FUZZ
+@given(data=mutated(DESIGN))
+def test_design_files_for_show(data):
+    # show loads and validates the design without solving: the design reader alone
+    _fuzz_file("design.toml", data, lambda p, d: ["show", str(p)])
+
+
 @pytest.fixture(scope="module")
 def setpoint_table(tmp_path_factory):
     """A set-point file of pcmkit trajectory (the pose columns), for compare."""
