@@ -23,25 +23,26 @@ from numba.core import event
 #: calls), as ``python benchmarks/bench_cold_start.py`` measures them; the notice's estimate.
 ESTIMATE_S: dict[str, float] = {
     "newton_solve": 45.0,
-    "plane_wavefront": 40.0,
-    "point_measures": 20.0,
+    "plane_wavefront": 37.0,
     "robot_linearize": 30.0,
+    "sv_extremes": 12.0,
+    "integrate_with_transition": 6.0,
+    "sv_all": 4.0,
+    "solution_summary": 4.0,
     "sensitivity_solve": 3.0,
-    "solution_summary": 3.0,
-    "rod_shapes": 2.0,
-    "integrate_with_transition": 12.0,
 }
 
 #: what the notice calls an entry kernel (its function name otherwise)
 LABEL: dict[str, str] = {
     "newton_solve": "the Newton solver",
     "plane_wavefront": "the workspace wavefront",
-    "point_measures": "the workspace point measures",
     "robot_linearize": "the robot residual and Jacobian",
-    "sensitivity_solve": "the sensitivities",
-    "solution_summary": "the solution summary",
-    "rod_shapes": "the rod shapes",
+    "sv_extremes": "the extreme singular values",
+    "sv_all": "the singular values",
     "integrate_with_transition": "the single-rod shooting",
+    "solution_summary": "the solution summary",
+    "sensitivity_solve": "the sensitivities",
+    "rod_shapes": "the rod shapes",
 }
 
 
