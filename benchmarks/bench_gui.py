@@ -38,9 +38,9 @@ def _payload(app, spec_key: str, values_mm, loads, sid: str, key: str,
         if cid.startswith("load-"):
             value = loads[cid[5:]]
         inputs.append({"id": cid, "property": prop, "value": value})
-    state = [{"id": "session", "property": "data", "value": sid},
-             {"id": "design-store", "property": "data", "value": key},
-             {"id": "mode", "property": "value", "value": "fk"}]
+    known = {"session": sid, "design-store": key, "mode": "fk"}
+    state = [{"id": dep["id"], "property": dep["property"], "value": known.get(dep["id"])}
+             for dep in cb["state"]]
     outputs = []
     for part in spec_key.strip(".").split("..."):
         cid, prop = part.rsplit(".", 1)

@@ -96,17 +96,47 @@ def browser(gui_url):
         b.close()
 
 
+def _open_page(context, url):
+    """A page on the app, its 3D view drawn; ``errors`` collects page errors and
+    ``server_errors`` every response with an HTTP status >= 500 (a callback that crashed)."""
+    pg = context.new_page()
+    errors: list[str] = []
+    server_errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.on("response", lambda r: server_errors.append(f"{r.status} {r.url}")
+          if r.status >= 500 else None)
+    pg.goto(url)
+    wait_drawn(pg)
+    pg.errors = errors
+    pg.server_errors = server_errors
+    return pg
+
+
+def wait_drawn(pg) -> None:
+    """Wait until the page's 3D view is drawn (after a load or a reload)."""
+    pg.wait_for_function("() => { const g = document.querySelector('#view .js-plotly-plot');"
+                         " return g && g._fullData && g._fullData.length > 5; }",
+                         timeout=60_000)
+
+
 @pytest.fixture
 def page(browser, gui_url):
     """A fresh page (a new GUI session) on the app, its 3D view drawn."""
     context = browser.new_context(viewport={"width": 1400, "height": 1000})
-    pg = context.new_page()
-    errors: list[str] = []
-    pg.on("pageerror", lambda e: errors.append(str(e)))
-    pg.goto(gui_url)
-    pg.wait_for_function("() => { const g = document.querySelector('#view .js-plotly-plot');"
-                         " return g && g._fullData && g._fullData.length > 5; }",
-                         timeout=60_000)
-    pg.errors = errors
-    yield pg
+    yield _open_page(context, gui_url)
     context.close()
+
+
+@pytest.fixture
+def new_page(browser, gui_url):
+    """Open more pages (each a new GUI session, in its own browser context)."""
+    contexts = []
+
+    def make():
+        context = browser.new_context(viewport={"width": 1400, "height": 1000})
+        contexts.append(context)
+        return _open_page(context, gui_url)
+
+    yield make
+    for c in contexts:
+        c.close()

@@ -73,6 +73,7 @@ __all__ = [
     "SafetyError",
     "VirtualClock",
     "axis_limits",
+    "home_inputs",
 ]
 
 #: Fraction of each axis's max_speed used by moves that are not part of a trajectory
@@ -248,7 +249,9 @@ class AxisLimits:
     max_acceleration : float
         Acceleration and deceleration given to the controller (unit/s^2), > 0.
     home : float
-        The design's home input.
+        The robot's home input: the design's ``home_inputs``, or the inverse kinematics of
+        its ``home_position`` (see :func:`home_inputs`), where the solver and the GUI put
+        the robot at home.
 
     Examples
     --------
@@ -286,6 +289,42 @@ class AxisLimits:
         if v > self.max_speed * (1.0 + LIMIT_RTOL):
             return f"speed {v:.6g} {self.unit}/s exceeds max_speed {self.max_speed:g} {self.unit}/s"
         return None
+
+
+def home_inputs(robot: Any) -> NDArray[np.float64]:
+    """The robot's home inputs: where :meth:`Driver.home` moves after referencing.
+
+    The design's ``home_inputs`` if it gives them; else the inputs of its home pose
+    (``home_position``, ``home_orientation``) by inverse kinematics, as
+    :attr:`pcmkit.Robot.home_inputs` solves them (a Design is made into a Robot for that).
+    The actuators' own ``home`` values are the fallback of the design loader only: a design
+    with a home pose is at home at that pose, not at those lengths.
+
+    Parameters
+    ----------
+    robot : Robot or Design
+
+    Returns
+    -------
+    ndarray, shape (n_inputs,)
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> home_inputs(pcmkit.load_design("keops-delta").design).tolist()
+    [0.3, 0.3, 0.3]
+    >>> sg = pcmkit.load_design("stewart-gough")
+    >>> bool(abs(home_inputs(sg) - sg.home_inputs).max() == 0)
+    True
+    """
+    if hasattr(robot, "home_inputs") and hasattr(robot, "design"):
+        return np.array(robot.home_inputs, dtype=float)  # a Robot: its memoised solve
+    design = robot
+    if design.home_inputs is not None:
+        return np.array(design.home_inputs, dtype=float)
+    from ..robot import Robot
+
+    return np.array(Robot(design).home_inputs, dtype=float)
 
 
 def axis_limits(
@@ -330,6 +369,7 @@ def axis_limits(
     if hardware is not None:
         hardware.check_design(design)
     units = _input_units(design)
+    homes = home_inputs(robot)
     out = []
     for i, act in enumerate(design.actuators):
         unit = units[i]
@@ -368,7 +408,7 @@ def axis_limits(
                 upper=upper,
                 max_speed=float(vmax),
                 max_acceleration=float(amax),
-                home=float(act.home),
+                home=float(homes[i]),
             )
         )
     return tuple(out)
@@ -644,7 +684,8 @@ class Driver(abc.ABC):
         Parameters
         ----------
         move_to_home : bool
-            After referencing, move to the design's home inputs at the approach speed.
+            After referencing, move to the robot's home inputs (:func:`home_inputs`: the
+            design's, or those of its home pose) at the approach speed.
         timeout_s : float, optional
             Limit on the referencing itself (default: the implementation's).
         """

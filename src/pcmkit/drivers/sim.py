@@ -120,7 +120,8 @@ class SimDriver(Driver):
     clock : Clock, optional
         Overrides ``realtime``.
     initial : array_like, optional
-        Starting positions (default: the design's home inputs).
+        Starting positions (default: the robot's home inputs, ``AxisLimits.home``: those of
+        the design, or of its home pose).
     poll_interval_s : float
         Polling interval while waiting (default 0.02 s).
     position_window : float or sequence of float

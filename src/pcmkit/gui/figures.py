@@ -22,11 +22,16 @@ from plotly.subplots import make_subplots
 
 #: The traces of the 3D view, in order (one index each).
 TRACES = ("bounds", "guides", "clamps", "rods", "platform", "axis_x", "axis_y", "axis_z",
-          "load", "ellipsoid_t", "ellipsoid_r", "path", "target")
+          "load", "ellipsoid_t", "ellipsoid_r", "path", "target", "over_limit", "stroke_end")
 IDX = {name: i for i, name in enumerate(TRACES)}
 ELLIPSOID_SIZE = 0.1  # m: the largest semi-axis drawn (each ellipsoid scaled to it)
 FRAME_SIZE = 0.05  # m: length of the platform's frame axes
 LOAD_SIZE = 0.08  # m: length of the load arrow at the largest load
+#: dcc.Graph config of every plot: PNG export; no "Share chart" (an upload to a cloud service)
+GRAPH_CONFIG = {"toImageButtonOptions": {"format": "png", "filename": "pcmkit"},
+                "showSendToCloud": False, "showEditInChartStudio": False,
+                "modeBarButtonsToRemove": ["sendChartToCloud", "sendDataToCloud",
+                                           "editInChartStudio"]}
 
 
 def _nan_join(lines: list[NDArray[np.float64]]) -> tuple[list, list, list]:
@@ -111,9 +116,33 @@ def ellipsoid_surface(centre: NDArray, ell: Any, n: int = 14) -> tuple[list, lis
     return pts[..., 0].tolist(), pts[..., 1].tolist(), pts[..., 2].tolist(), float(scale)
 
 
-def solution_traces(robot: Any, sol: Any, force: NDArray, ellipsoids: Any = None
-                    ) -> dict[int, dict[str, Any]]:
-    """Coordinates of every moving trace for a solution: ``{trace index: {prop: value}}``."""
+def empty_figure(text: str, height: int | None = None) -> go.Figure:
+    """A placeholder plot: the text in the middle, no axes (nothing to show yet).
+
+    Examples
+    --------
+    >>> fig = empty_figure("solve a trajectory")
+    >>> fig.layout.annotations[0].text, fig.layout.xaxis.visible
+    ('solve a trajectory', False)
+    """
+    fig = go.Figure()
+    fig.update_layout(
+        xaxis={"visible": False}, yaxis={"visible": False}, plot_bgcolor="white",
+        margin={"l": 10, "r": 10, "t": 10, "b": 10},
+        annotations=[{"text": text, "xref": "paper", "yref": "paper", "x": 0.5, "y": 0.5,
+                      "showarrow": False, "font": {"size": 14, "color": "#777"}}])
+    if height is not None:
+        fig.update_layout(height=height)
+    return fig
+
+
+def solution_traces(robot: Any, sol: Any, force: NDArray, ellipsoids: Any = None,
+                    flags: Any = ()) -> dict[int, dict[str, Any]]:
+    """Coordinates of every moving trace for a solution: ``{trace index: {prop: value}}``.
+
+    ``flags`` (:func:`pcmkit.gui.limits.solution_flags`) draw the rods over a strain or
+    joint-tilt limit again in red and mark the clamps of inputs at a stroke end.
+    """
     out: dict[int, dict[str, Any]] = {}
     geo = moving_geometry(robot, sol.inputs)
     c = geo["clamps"]
@@ -147,6 +176,26 @@ def solution_traces(robot: Any, sol: Any, force: NDArray, ellipsoids: Any = None
                              "name": f"{name} ellipsoid ({ell.unit}, x{scale:.3g} m)"}
         else:
             out[IDX[key]] = {"visible": False}
+    bad_rods = sorted({f.rod for f in flags if f.rod is not None})
+    if bad_rods:
+        xs, ys, zs = _nan_join([sol.rods[r].position for r in bad_rods])
+        out[IDX["over_limit"]] = {"x": xs, "y": ys, "z": zs, "visible": True,
+                                  "name": "over a limit: rod "
+                                          + ", ".join(str(r + 1) for r in bad_rods)}
+    else:
+        out[IDX["over_limit"]] = {"x": [], "y": [], "z": [], "visible": False}
+    ends = sorted({f.axis for f in flags if f.axis is not None})
+    rods_of = [[r for r, rod in enumerate(robot.design.rods) if rod.actuator == i] for i in ends]
+    pts = [c[r] for rs in rods_of for r in rs]
+    if pts:
+        p3 = np.asarray(pts)
+        out[IDX["stroke_end"]] = {"x": p3[:, 0].tolist(), "y": p3[:, 1].tolist(),
+                                  "z": p3[:, 2].tolist(), "visible": True,
+                                  "name": "at a stroke end: "
+                                          + ", ".join(robot.design.actuators[i].name
+                                                      for i in ends)}
+    else:
+        out[IDX["stroke_end"]] = {"x": [], "y": [], "z": [], "visible": False}
     return out
 
 
@@ -180,6 +229,11 @@ def robot_figure(robot: Any, sol: Any, home: Any, force: NDArray, ellipsoids: An
                       x=[], y=[], z=[])
     fig.add_scatter3d(mode="markers", name="target", x=[], y=[], z=[],
                       marker={"size": 4, "color": "#e377c2", "symbol": "x"})
+    fig.add_scatter3d(mode="lines", name="over a limit", x=[], y=[], z=[], visible=False,
+                      line={"color": "#d50000", "width": 9})
+    fig.add_scatter3d(mode="markers", name="at a stroke end", x=[], y=[], z=[],
+                      visible=False,
+                      marker={"size": 9, "color": "#ff6d00", "symbol": "diamond"})
     apply_traces(fig, solution_traces(robot, sol, force, ellipsoids))
     zaxis: dict[str, Any] = {"title": {"text": "z (m, pointing down)" if down else "z (m)"}}
     if down:
