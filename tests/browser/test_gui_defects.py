@@ -202,8 +202,9 @@ def test_workspace_job_blocks_no_other_page_and_can_be_cancelled(page, new_page,
     pytest.importorskip("xarray")
     page.click("text=workspace")
     zs = [float(v) for v in page.input_value("#ws-z").split(",")]
-    page.fill("#ws-z", ", ".join(f"{z + dz:.0f}" for z in zs for dz in (-5, 0, 5)))
-    page.fill("#ws-step", "5")
+    # minutes of work (61 planes at the finest step): far more than one move of another page
+    page.fill("#ws-z", ", ".join(f"{v:.1f}" for v in np.linspace(min(zs) + 5, max(zs) - 5, 61)))
+    page.fill("#ws-step", page.get_attribute("#ws-step", "min"))
     page.fill("#ws-radius", "200")
     page.click("#ws-compute")
     _wait_text(page, "#ws-msg", "computing")

@@ -524,7 +524,8 @@ def _register(app: dash.Dash) -> None:  # noqa: C901 - one place for the callbac
 
     @app.callback(Output("fk-controls", "children"), Output("ws-z", "value"),
                   Output("ik-rot-box", "style"),
-                  Input("design-store", "data"), State("session", "data"))
+                  Input("design-store", "data"), State("session", "data"),
+                  prevent_initial_call=True)  # choose_design sets the store on page load
     def build_controls(key, sid):
         robot, home = get_robot(key)
         s = session(sid)
@@ -548,9 +549,9 @@ def _register(app: dash.Dash) -> None:  # noqa: C901 - one place for the callbac
                   Output("ws-msg", "children", allow_duplicate=True),
                   Output("ws-plot", "figure", allow_duplicate=True),
                   Output("dl-traj-msg", "children", allow_duplicate=True),
-                  Input("design-store", "data"), State("session", "data"),
-                  prevent_initial_call=True)
-    def clear_on_design_switch(key, sid):
+                  Input("design-select", "value"), State("session", "data"),
+                  prevent_initial_call=True)  # not on page load: a reload has nothing to clear
+    def clear_on_design_switch(_name, sid):
         # a trajectory, an IMU comparison and a workspace belong to one design
         s = session(sid)
         with s.lock:
@@ -722,9 +723,11 @@ def _register(app: dash.Dash) -> None:  # noqa: C901 - one place for the callbac
             flags = solution_flags(robot, sol)
             traces, ell_note = _view_parts(robot, sol, sol.force, ell_opts or [], flags)
             notes.append(ell_note)
-            traces[figures.IDX["target"]] = ({"x": [target[0]], "y": [target[1]],
-                                              "z": [target[2]]} if target is not None
-                                             else {"x": [], "y": [], "z": []})
+            if target is not None:
+                traces[figures.IDX["target"]] = {"x": [target[0]], "y": [target[1]],
+                                                 "z": [target[2]]}
+            elif skip != "all":  # a pose not from an IK target: the old marker goes
+                traces[figures.IDX["target"]] = {"x": [], "y": [], "z": []}
             if s.traj_key == key and s.traj is not None:
                 p = np.asarray(s.traj.position)
                 traces[figures.IDX["path"]] = {"x": p[:, 0].tolist(), "y": p[:, 1].tolist(),
@@ -1029,17 +1032,26 @@ def _register(app: dash.Dash) -> None:  # noqa: C901 - one place for the callbac
     @app.callback(Output("ws-msg", "children"), Output("ws-plot", "figure"),
                   Output("ws-interval", "disabled"), Output("ws-upload", "contents"),
                   Input("ws-upload", "contents"), Input("ws-threshold", "value"),
-                  Input("ws-compute", "n_clicks"), Input("ws-cancel", "n_clicks"),
-                  Input("ws-interval", "n_intervals"),
+                  Input("ws-compute", "n_clicks"), Input("ws-interval", "n_intervals"),
                   State("ws-upload", "filename"), State("ws-z", "value"),
                   State("ws-step", "value"), State("ws-radius", "value"),
                   *[State(f"load-{n}", "value") for n in LOADS],
                   State("session", "data"), State("design-store", "data"),
                   prevent_initial_call=True)
-    def workspace_view(contents, threshold, _compute, _cancel, _tick, filename, zs, step,
+    def workspace_view(contents, threshold, _compute, _tick, filename, zs, step,
                        radius, *rest):
         out = _workspace_view(contents, threshold, filename, zs, step, radius, *rest)
         return (*out, None if ctx.triggered_id == "ws-upload" else no_update)
+
+    # its own callback: a poll of workspace_view must not supersede (and drop) the cancel
+    @app.callback(Output("ws-msg", "children", allow_duplicate=True),
+                  Input("ws-cancel", "n_clicks"), State("session", "data"),
+                  prevent_initial_call=True)
+    def workspace_cancel(_n, sid):
+        job = session(sid).ws_job
+        if job is None or not job.cancel():
+            return _msg("no workspace computation is running", "ok")
+        return _msg(_cancelled_text(job), "warn")
 
     def _workspace_view(contents, threshold, filename, zs, step, radius, *rest):
         loads, sid, key = rest[:6], rest[6], rest[7]
@@ -1061,14 +1073,6 @@ def _register(app: dash.Dash) -> None:  # noqa: C901 - one place for the callbac
             except Exception as exc:  # noqa: BLE001
                 return _msg(f"workspace not shown:\n{exc}"), no_update, no_update
             s.ws, s.ws_label = ds, filename
-        elif trig == "ws-cancel":
-            if job is None or not job.running:
-                return _msg("no workspace computation is running", "ok"), no_update, True
-            job.cancel()
-            s.ws_job = None
-            st = job.status
-            return (_msg(f"workspace computation cancelled ({st.get('done', 0)} of "
-                         f"{st.get('total', '?')} planes were done)", "warn"), no_update, True)
         elif trig == "ws-compute":
             if job is not None and job.running:
                 return _msg("a workspace computation is running (cancel it first)",
@@ -1100,6 +1104,9 @@ def _register(app: dash.Dash) -> None:  # noqa: C901 - one place for the callbac
             if st.get("state") == "failed":
                 s.ws_job = None
                 return _msg(f"workspace not computed: {st.get('error')}"), no_update, True
+            if st.get("state") == "cancelled":
+                s.ws_job = None
+                return _msg(_cancelled_text(job), "warn"), no_update, True
             if st.get("state") != "done":
                 return no_update, no_update, True
             s.ws, s.ws_label, s.ws_job = job.result, f"computed {job.label}", None
@@ -1110,6 +1117,12 @@ def _register(app: dash.Dash) -> None:  # noqa: C901 - one place for the callbac
         except Exception as exc:  # noqa: BLE001
             return _msg(f"workspace not shown:\n{exc}"), no_update, no_update
         return _msg(f"{s.ws_label}: {text}", "ok"), fig, True
+
+
+def _cancelled_text(job: Any) -> str:
+    st = job.status
+    return (f"workspace computation of {job.label} cancelled ({st.get('done', 0)} of "
+            f"{st.get('total', '?')} planes were done)")
 
 
 def _traj_report(label: str, traj: Any, rate: float) -> tuple[list[str], str]:
