@@ -8,6 +8,7 @@ system chromium through ``executable_path``. Screenshots go to ``tests/browser/a
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pathlib
 import socket
@@ -50,14 +51,14 @@ def artifacts() -> pathlib.Path:
     return ARTIFACTS
 
 
-@pytest.fixture(scope="session")
-def gui_url(artifacts):
-    """Start ``pcmkit gui keops-delta`` on 127.0.0.1:<free port>; yield its URL."""
+@contextlib.contextmanager
+def gui_server(artifacts: pathlib.Path, log_name: str = "server.log"):
+    """Run ``pcmkit gui keops-delta`` on 127.0.0.1:<free port>; yield its URL."""
     why = _requirements()
     if why:
         pytest.skip(why)
     port = _free_port()
-    log = open(artifacts / "server.log", "w")  # noqa: SIM115 - closed in the finally
+    log = open(artifacts / log_name, "w")  # noqa: SIM115 - closed in the finally
     proc = subprocess.Popen(
         [sys.executable, "-m", "pcmkit.gui.cli", "keops-delta", "--port", str(port)],
         stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
@@ -87,7 +88,17 @@ def gui_url(artifacts):
 
 
 @pytest.fixture(scope="session")
-def browser(gui_url):
+def gui_url(artifacts):
+    """The GUI server shared by the test session (a module may override it with its own)."""
+    with gui_server(artifacts) as url:
+        yield url
+
+
+@pytest.fixture(scope="session")
+def browser():
+    why = _requirements()
+    if why:
+        pytest.skip(why)
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
@@ -140,3 +151,9 @@ def new_page(browser, gui_url):
     yield make
     for c in contexts:
         c.close()
+
+
+@pytest.fixture(scope="session")
+def gui_server_factory():
+    """:func:`gui_server`, for modules that start a server of their own."""
+    return gui_server

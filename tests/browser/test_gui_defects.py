@@ -2,8 +2,10 @@
 starts with a jump, and smaller ones), each reproduced in headless chromium: see conftest.py.
 
 No timed assertions: every wait is for a state of the page (the timeout only guards against
-a hang). The driver tests use designs other than keops-delta, so that the simulator slot of
-keops-delta (server-wide, see ``pcmkit.gui.state``) stays as test_gui.py expects it.
+a hang). The module runs its own GUI server: drivers live in a server-wide registry
+(``pcmkit.gui.state``), and a page on a design with a connected driver shows that driver's
+pose, so these tests must not meet the drivers other files leave connected (nor leave
+theirs to them).
 """
 
 from __future__ import annotations
@@ -17,6 +19,14 @@ import pytest
 VIEW = "document.querySelector('#view .js-plotly-plot')"
 WAIT = 60_000
 LOADS = ("fx", "fy", "fz", "mx", "my", "mz")
+
+
+@pytest.fixture(scope="module")
+def gui_url(artifacts, gui_server_factory):
+    """A server of this module's own: its drivers (a server-wide registry) and its pages
+    start from nothing, whatever other test files left connected."""
+    with gui_server_factory(artifacts, "server_defects.log") as url:
+        yield url
 
 
 def _wait_drawn(page) -> None:

@@ -143,12 +143,34 @@ class WorkspaceJob:
         return True
 
     def wait(self, timeout: float | None = None) -> bool:
-        """Wait until the job ends; True if it did within ``timeout`` seconds."""
+        """Wait until the job ends; True if it did within ``timeout`` seconds.
+
+        Examples
+        --------
+        >>> import pcmkit
+        >>> job = WorkspaceJob(pcmkit.load_design("keops-delta").design, "keops-delta",
+        ...                    z=[0.46], step=0.04, max_radius=0.02)
+        >>> job.wait(120), job.running
+        (True, False)
+        """
         self._reader.join(timeout)
         return not self.running
 
 
 def running_jobs() -> list[WorkspaceJob]:
-    """The jobs of the server that are still running (every page's)."""
+    """The jobs of the server that are still running (every page's).
+
+    Returns
+    -------
+    list of WorkspaceJob
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> job = WorkspaceJob(pcmkit.load_design("keops-delta").design, "keops-delta",
+    ...                    z=[0.46], step=0.04, max_radius=0.02)
+    >>> job in running_jobs(), job.wait(120) and job not in running_jobs()
+    (True, True)
+    """
     with _LOCK:
         return [j for j in _JOBS if j.running]

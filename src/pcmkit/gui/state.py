@@ -205,6 +205,15 @@ class DriverSlot:
         so a message it shows is not overwritten by the same state).
     lock : threading.RLock
         Serialises connect / home / run decisions on this slot.
+
+    Examples
+    --------
+    >>> slot = DriverSlot("keops-delta", "sim")
+    >>> slot.busy, slot.version
+    (False, 0)
+    >>> slot.status = {"state": "homed"}
+    >>> slot.version
+    1
     """
 
     design_key: str
