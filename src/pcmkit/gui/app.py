@@ -558,6 +558,9 @@ def _register(app: dash.Dash) -> None:  # noqa: C901 - one place for the callbac
             s.traj, s.traj_solutions, s.traj_key, s.traj_label = None, (), None, ""
             s.imu_log, s.imu_label = None, ""
             s.ws, s.ws_label = None, ""
+            if s.ws_job is not None:
+                s.ws_job.cancel()  # its map would be shown for the wrong design
+                s.ws_job = None
         return (None, "", figures.empty_figure(EMPTY["traj"]), 0, 0, "", "",
                 figures.empty_figure(EMPTY["imu"]), "", "", figures.empty_figure(EMPTY["ws"]),
                 "")
