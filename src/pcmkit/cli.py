@@ -986,6 +986,9 @@ def _design_text(s: dict[str, Any]) -> str:
             home += f" = {_num(a['home_deg'])} deg"
             if speed:
                 speed += f" = {_num(a['max_speed_deg'])} deg/s"
+        if s["home_position"] is not None:
+            # the home pose sets the home inputs (by IK); an actuator's own home is its fallback
+            home = home.replace("home", "start without a home pose", 1)
         parts = [p for p in (text, home, speed) if p]
         lines.append(f"  {a['index'] + 1} {a['name']:<10} {a['kind']:<12} " + ", ".join(parts))
     lines.append(f"rods ({s['n_rods']}):")

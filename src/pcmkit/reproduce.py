@@ -706,7 +706,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="pcmkit")
     sub = parser.add_subparsers(dest="command", required=True)
     add_reproduce_parser(sub)
-    args = parser.parse_args(["reproduce", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        args = parser.parse_args(["reproduce", *(sys.argv[1:] if argv is None else argv)])
+    except SystemExit as exc:  # argparse's usage error (2) or --help (0), as a status
+        return int(exc.code or 0)
     return args.handler(args)
 
 

@@ -8,6 +8,7 @@ system chromium through ``executable_path``. Screenshots go to ``tests/browser/a
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pathlib
 import socket
@@ -50,14 +51,14 @@ def artifacts() -> pathlib.Path:
     return ARTIFACTS
 
 
-@pytest.fixture(scope="session")
-def gui_url(artifacts):
-    """Start ``pcmkit gui keops-delta`` on 127.0.0.1:<free port>; yield its URL."""
+@contextlib.contextmanager
+def gui_server(artifacts: pathlib.Path, log_name: str = "server.log"):
+    """Run ``pcmkit gui keops-delta`` on 127.0.0.1:<free port>; yield its URL."""
     why = _requirements()
     if why:
         pytest.skip(why)
     port = _free_port()
-    log = open(artifacts / "server.log", "w")  # noqa: SIM115 - closed in the finally
+    log = open(artifacts / log_name, "w")  # noqa: SIM115 - closed in the finally
     proc = subprocess.Popen(
         [sys.executable, "-m", "pcmkit.gui.cli", "keops-delta", "--port", str(port)],
         stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
@@ -87,7 +88,17 @@ def gui_url(artifacts):
 
 
 @pytest.fixture(scope="session")
-def browser(gui_url):
+def gui_url(artifacts):
+    """The GUI server shared by the test session (a module may override it with its own)."""
+    with gui_server(artifacts) as url:
+        yield url
+
+
+@pytest.fixture(scope="session")
+def browser():
+    why = _requirements()
+    if why:
+        pytest.skip(why)
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
@@ -96,17 +107,53 @@ def browser(gui_url):
         b.close()
 
 
+def _open_page(context, url):
+    """A page on the app, its 3D view drawn; ``errors`` collects page errors and
+    ``server_errors`` every response with an HTTP status >= 500 (a callback that crashed)."""
+    pg = context.new_page()
+    errors: list[str] = []
+    server_errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.on("response", lambda r: server_errors.append(f"{r.status} {r.url}")
+          if r.status >= 500 else None)
+    pg.goto(url)
+    wait_drawn(pg)
+    pg.errors = errors
+    pg.server_errors = server_errors
+    return pg
+
+
+def wait_drawn(pg) -> None:
+    """Wait until the page's 3D view is drawn (after a load or a reload)."""
+    pg.wait_for_function("() => { const g = document.querySelector('#view .js-plotly-plot');"
+                         " return g && g._fullData && g._fullData.length > 5; }",
+                         timeout=60_000)
+
+
 @pytest.fixture
 def page(browser, gui_url):
     """A fresh page (a new GUI session) on the app, its 3D view drawn."""
     context = browser.new_context(viewport={"width": 1400, "height": 1000})
-    pg = context.new_page()
-    errors: list[str] = []
-    pg.on("pageerror", lambda e: errors.append(str(e)))
-    pg.goto(gui_url)
-    pg.wait_for_function("() => { const g = document.querySelector('#view .js-plotly-plot');"
-                         " return g && g._fullData && g._fullData.length > 5; }",
-                         timeout=60_000)
-    pg.errors = errors
-    yield pg
+    yield _open_page(context, gui_url)
     context.close()
+
+
+@pytest.fixture
+def new_page(browser, gui_url):
+    """Open more pages (each a new GUI session, in its own browser context)."""
+    contexts = []
+
+    def make():
+        context = browser.new_context(viewport={"width": 1400, "height": 1000})
+        contexts.append(context)
+        return _open_page(context, gui_url)
+
+    yield make
+    for c in contexts:
+        c.close()
+
+
+@pytest.fixture(scope="session")
+def gui_server_factory():
+    """:func:`gui_server`, for modules that start a server of their own."""
+    return gui_server

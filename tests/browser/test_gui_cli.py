@@ -33,9 +33,10 @@ def test_bad_design_exits_2(tmp_path, capsys):
 
 
 def test_bad_port_exits_2(capsys):
-    args = _args("--port", "70000")
-    assert args.func(args) == 2
-    assert "port" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # refused by the parser, before any work
+        _args("--port", "70000")
+    assert exc.value.code == 2
+    assert "--port" in capsys.readouterr().err
 
 
 def test_create_app_serves_the_layout():

@@ -378,3 +378,12 @@ def test_written_files_get_the_usual_permissions(tmp_path, capsys):
     assert main(["path", "keops-delta", "line-x", "--out", str(path)]) == 0
     for f in (fig, path):
         assert stat.S_IMODE(f.stat().st_mode) == 0o666 & ~mask
+
+
+def test_show_does_not_call_an_actuator_fallback_the_home(capsys):
+    # stewart-gough's home inputs come from its home pose (IK), not from the actuators' 0.5 m
+    assert main(["show", "stewart-gough"]) == 0
+    out = capsys.readouterr().out
+    assert "home pose:" in out
+    assert "home 0.5 m" not in out
+    assert "start without a home pose 0.5 m" in out
