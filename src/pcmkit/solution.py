@@ -119,6 +119,8 @@ class Solution:
     tip_forces, tip_moments : (N, 3) n_i(L), m_i(L).
     joint_tilt : (N,) angle between each rod's tip tangent and its distal joint's mounting axis
         (``RodSpec.mounting_axis``, turned with the platform), rad.
+    stability, stable : elastic stability of the equilibrium with the inputs held (computed
+        on first access; see :mod:`pcmkit.analysis.stability`).
     max_strain : (N,) maximum bending strain per rod.
     max_stress : (N,) maximum von Mises stress per rod, Pa.
     strain_limit, stress_limit : (N,) the material limits of each rod from the design (NaN if
@@ -148,6 +150,30 @@ class Solution:
     design_name: str = ""
     jacobian_evaluations: int = 0
     state: SolverState | None = field(default=None, repr=False, compare=False)
+    stability_fn: Any = field(default=None, repr=False, compare=False)  # sol -> Stability
+
+    @cached_property
+    def stability(self) -> Any:
+        """Elastic stability of this equilibrium (inputs held), computed on first access:
+        a :class:`pcmkit.analysis.stability.Stability`, or None if not converged.
+
+        Examples
+        --------
+        >>> import pcmkit
+        >>> robot = pcmkit.load_design("keops-delta")
+        >>> robot.forward(robot.home_inputs, force=[0, 0, 50]).stability.status
+        'stable'
+        """
+        if not self.converged or self.stability_fn is None:
+            return None
+        return self.stability_fn(self)
+
+    @property
+    def stable(self) -> bool:
+        """True when the solution converged and its equilibrium is stable (see
+        :attr:`stability`; computed on first access, ~10-40 ms)."""
+        st = self.stability
+        return bool(st is not None and st.stable)
 
     @cached_property
     def _arrays(self):
@@ -240,4 +266,6 @@ class Solution:
             "max_stress_MPa_per_rod": (self.max_stress / 1e6).tolist(),
             "strain_limit_per_rod": self.strain_limit.tolist(),
             "within_material_limits": self.within_material_limits,
+            "stable": self.stable,
+            "stability": None if self.stability is None else self.stability.to_dict(),
         }

@@ -1229,7 +1229,18 @@ def _build_solution(robot, res: _NewtonResult, prob: _Problem, iterations: int,
         moment=prob.moment.copy(), rod_data=data, tip_forces=tips[:, 7:10].copy(),
         tip_moments=tips[:, 10:13].copy(), joint_tilt=jt, strain_limit=lay.strain_limit,
         stress_limit=lay.stress_limit, design_name=robot.name, state=frozen,
+        stability_fn=_stability_of(robot),
     )
+
+
+def _stability_of(robot):
+    """The lazy stability check of a Solution (the analysis layer, imported on use)."""
+    def assess(sol: Solution):
+        from .analysis.stability import stability
+
+        return stability(robot, sol)
+
+    return assess
 
 
 def _replace(sol: Solution, **kw) -> Solution:

@@ -41,21 +41,21 @@ def test_strain_over_the_materials_limit_is_flagged():
     assert all("over its limit" in f.text for f in flags)
 
 
-def test_stability_hook_reads_the_solutions_stable_attribute():
+def test_stability_is_flagged_from_the_solutions_stability_check():
     from pcmkit.gui.limits import solution_flags
 
     robot = pcmkit.load_design("keops-delta")
     sol = robot.forward(robot.home_inputs)
-    assert not hasattr(sol, "stable")  # no stability analysis yet: no flag, none invented
+    assert sol.stable  # a stable home: no flag
     assert [f.check for f in solution_flags(robot, sol)] == []
-
-    class Unstable:
-        stable = False
-
-        def __getattr__(self, name):
-            return getattr(sol, name)
-
-    assert [f.check for f in solution_flags(robot, Unstable())] == ["stability"]
+    # Fy = 2 N reached through Fz = 50 N: converged, but not a minimum of the energy
+    prev = robot.forward(robot.home_inputs, force=[0, 2, 50])
+    for fz in np.linspace(50, 0, 26)[1:]:
+        prev = robot.forward(robot.home_inputs, force=[0, 2, fz], guess=prev)
+    assert prev.converged and not prev.stable
+    flags = [f for f in solution_flags(robot, prev) if f.check == "stability"]
+    assert len(flags) == 1
+    assert flags[0].text.startswith("not a stable equilibrium (unstable: 1 unstable direction")
 
 
 def test_parasitic_angle_is_flagged_on_position_designs_only():

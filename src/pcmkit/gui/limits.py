@@ -1,5 +1,5 @@
 """Limit flags of one solution for the live view: strain, joint tilt, parasitic angle,
-stroke ends (and stability, when the solver reports it).
+stroke ends and stability (an equilibrium that is not a minimum of the energy).
 
 The trajectory solve checks a whole path (:func:`pcmkit.analysis.trajectory.check_limits`);
 these are the same design limits for the single pose on the page, so that a converged pose
@@ -57,11 +57,11 @@ class Flag:
 
 
 def stability_flag(sol: Any) -> Flag | None:
-    """The stability hook: a flag if the solution says it is not a stable equilibrium.
+    """A flag if the solution is not a stable equilibrium (its ``stable`` is False).
 
-    Reads ``sol.stable`` when the solver provides it (True, False or None for "not
-    checked"); a Solution without that attribute gives no flag, since no stability
-    analysis is made here.
+    Reads ``sol.stable`` (pcmkit.Solution computes it on first access: the elastic
+    stability with the inputs held, :mod:`pcmkit.analysis.stability`) and names the reason
+    from ``sol.stability`` when there is one; an object without ``stable`` gives no flag.
 
     Examples
     --------
@@ -72,7 +72,10 @@ def stability_flag(sol: Any) -> Flag | None:
     stable = getattr(sol, "stable", None)
     if stable is None or bool(stable):
         return None
-    return Flag("stability", "unstable equilibrium (the solver's stability check)")
+    st = getattr(sol, "stability", None)
+    why = getattr(st, "message", "") if st is not None else ""
+    return Flag("stability", "not a stable equilibrium" + (f" ({why})" if why else
+                                                           " (the solver's stability check)"))
 
 
 def solution_flags(robot: Any, sol: Any,
@@ -133,4 +136,10 @@ def solution_flags(robot: Any, sol: Any,
     unstable = stability_flag(sol)
     if unstable is not None:
         flags.append(unstable)
+        # rods that are unstable on their own (the platform held) are marked on the view
+        rod_index = getattr(getattr(sol, "stability", None), "rod_index", ())
+        for r, n in enumerate(rod_index):
+            if n > 0:
+                flags.append(Flag("stability", f"rod {r + 1}: {int(n)} unstable "
+                                               "direction(s) with the platform held", rod=r))
     return flags

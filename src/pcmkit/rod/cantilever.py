@@ -8,7 +8,9 @@ the load when a full step fails.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -16,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..rotations import matrix_from_quaternion
 from ..solution import RodState
 from . import _kernels as K
+from .stability import RodStability, cantilever_stability
 from .stress import von_mises_stress
 
 __all__ = ["RodSolution", "solve_rod", "rod_parameters"]
@@ -51,6 +54,25 @@ class RodSolution:
     base_moment: NDArray[np.float64]
     max_strain: float
     max_stress: float = float("nan")
+    # (prm, step) of the RK4 grid, for the stability check
+    grid: Any = field(default=None, repr=False, compare=False)
+
+    @cached_property
+    def stability(self) -> RodStability | None:
+        """Elastic stability of the shape (dead tip load), computed on first access; None
+        if not converged."""
+        if not self.converged or self.grid is None:
+            return None
+        prm, step = self.grid
+        Y = np.concatenate([self.rod.position, self.rod.quaternion, self.rod.force,
+                            self.rod.moment], axis=1)
+        return cantilever_stability(Y, step, prm)
+
+    @property
+    def stable(self) -> bool:
+        """True when converged and stable (see :attr:`stability`)."""
+        st = self.stability
+        return bool(st is not None and st.stable)
 
     def to_dict(self) -> dict:
         """JSON-friendly summary."""
@@ -65,6 +87,8 @@ class RodSolution:
             "base_moment": self.base_moment.tolist(),
             "max_strain": float(self.max_strain),
             "max_stress_MPa": float(self.max_stress / 1e6),
+            "stable": self.stable,
+            "stability": None if self.stability is None else self.stability.to_dict(),
         }
 
 
@@ -263,5 +287,5 @@ def _shoot(L, prm, F, M, f, outer, steps, tol, max_iterations, section=None) -> 
         tip_position=rod.position[-1].copy(), tip_quaternion=rod.quaternion[-1].copy(),
         base_force=rod.force[0].copy(), base_moment=rod.moment[0].copy(),
         max_strain=float(np.max(strain)) if np.isfinite(outer) else float("nan"),
-        max_stress=float(np.max(vm)),
+        max_stress=float(np.max(vm)), grid=(prm, L / steps),
     )

@@ -1,0 +1,264 @@
+"""Elastic stability of an equilibrium of a parallel continuum robot.
+
+An equilibrium is stable when the second variation of the total potential energy is
+positive definite on the variations the joints allow, with the actuator inputs held
+(docs/model.md, "Stability"; the criterion of Till and Rucker, "Elastic stability of
+Cosserat rods and parallel continuum robots", IEEE T-RO 33(3), 2017). Split the variations
+into those that keep the platform still (each rod on its own, both ends held) and the
+platform's six: by Haynsworth's inertia additivity the number of unstable directions is
+
+    index = sum over rods of the rod's own (pcmkit.rod.stability.condense_rod)
+            + negative eigenvalues of the reduced stiffness K_red (6 x 6),
+
+where K_red, the Hessian of the energy in the platform pose once every rod has settled, is
+the inverse of the compliance d(pose)/d(wrench) of the solver's own exact Jacobian
+(:func:`pcmkit.analysis.sensitivities`). The eigenvalues are reported for
+K_red in scaled coordinates (rotations times the characteristic length Ls), so all are in
+N/m. Loads are dead loads at the platform reference point: conservative, so K_red is
+symmetric; an external moment is not conservative for finite rotations, and its
+antisymmetric part is left out.
+
+Rods whose both ends may twist about their axis have a neutral spin of their cross
+sections about the centre line (round sections: no energy, no change of shape); holding the
+base twist removes it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..rod import _kernels as K
+from ..rod.stability import condense_rod, stability_parameters
+
+__all__ = ["Stability", "condensed_stiffness", "stability"]
+
+#: relative size (to the largest) below which the smallest eigenvalue counts as zero
+MARGINAL = 1e-9
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Elastic stability of one equilibrium.
+
+    Attributes
+    ----------
+    stable : bool
+        True when every admissible variation raises the energy (index 0, no zero
+        eigenvalue).
+    status : str
+        "stable", "unstable", "marginal" (the smallest eigenvalue is zero to rounding: a
+        fold or a bifurcation) or "undetermined" (the stiffness could not be computed).
+    message : str
+    index : int
+        Number of independent unstable variations (negative eigenvalues of the second
+        variation), -1 if undetermined.
+    rod_index : (N,) int
+        Unstable variations of each rod with the platform held.
+    conjugate_arcs : tuple of (k,) arrays
+        Arc lengths (m) where each rod's unstable variations appeared.
+    eigenvalues : (6,)
+        Eigenvalues of the reduced stiffness in scaled coordinates (platform translations
+        in m, rotations times ``length_scale``), ascending, N/m.
+    min_eigenvalue : float
+        The smallest of them, N/m.
+    stiffness : (6, 6)
+        Reduced stiffness in SI (force and moment about the platform point per
+        translation and rotation).
+    length_scale : float
+        Ls, m.
+    """
+
+    stable: bool
+    status: str
+    message: str
+    index: int
+    rod_index: NDArray[np.int64]
+    conjugate_arcs: tuple = field(repr=False)
+    eigenvalues: NDArray[np.float64]
+    min_eigenvalue: float
+    stiffness: NDArray[np.float64] = field(repr=False)
+    length_scale: float = 1.0
+
+    def to_dict(self) -> dict:
+        """JSON-friendly summary.
+
+        Examples
+        --------
+        >>> import pcmkit
+        >>> robot = pcmkit.load_design("keops-delta")
+        >>> d = robot.forward(robot.home_inputs, force=[0, 0, 50]).stability.to_dict()
+        >>> d["status"], d["index"]
+        ('stable', 0)
+        """
+        return {
+            "stable": bool(self.stable), "status": self.status, "message": self.message,
+            "index": int(self.index), "rod_index": [int(v) for v in self.rod_index],
+            "min_eigenvalue": float(self.min_eigenvalue),
+            "eigenvalues": [float(v) for v in self.eigenvalues],
+            "length_scale": float(self.length_scale),
+        }
+
+
+def _undetermined(n_rods: int, message: str, Ls: float) -> Stability:
+    nan6 = np.full(6, np.nan)
+    return Stability(False, "undetermined", message, -1, np.full(n_rods, -1),
+                     (), nan6, float("nan"), np.full((6, 6), np.nan), Ls)
+
+
+def stability(robot, sol) -> Stability:
+    """Elastic stability of a converged FK or IK solution (inputs held).
+
+    Parameters
+    ----------
+    robot : pcmkit.Robot
+    sol : pcmkit.Solution
+        A converged solution of ``robot``.
+
+    Returns
+    -------
+    Stability
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> from pcmkit.analysis.stability import stability
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> st = stability(robot, robot.forward(robot.home_inputs, force=[0, 0, 50]))
+    >>> st.stable, st.index, bool(st.min_eigenvalue > 0)
+    (True, 0, True)
+    """
+    from .jacobian import sensitivities
+
+    lay = robot._layout
+    N = lay.n_rods
+    if not sol.converged:
+        return _undetermined(N, f"not converged ({sol.status})", lay.Ls)
+    try:
+        K_red = sensitivities(robot, sol).stiffness
+    except np.linalg.LinAlgError as err:
+        return Stability(False, "marginal", f"singular equilibrium ({err}): a fold or a "
+                         "bifurcation", -1, np.full(N, -1), (), np.full(6, np.nan), 0.0,
+                         np.full((6, 6), np.nan), lay.Ls)
+    if not np.all(np.isfinite(K_red)):
+        return Stability(False, "marginal", "the compliance is singular: a fold or a "
+                         "bifurcation", -1, np.full(N, -1), (), np.full(6, np.nan), 0.0,
+                         K_red, lay.Ls)
+    _, rod_index, arcs = _condense(robot, sol)
+    U = np.ones(6)
+    U[3:] = 1.0 / lay.Ls
+    Ks = 0.5 * (K_red + K_red.T) * np.outer(U, U)
+    w = np.linalg.eigvalsh(Ks)
+    lam = float(w[0])
+    scale = float(np.max(np.abs(w)))
+    index = int(rod_index.sum()) + int(np.count_nonzero(w < -MARGINAL * scale))
+    if index > 0:
+        where = [f"rod {i + 1}: {int(v)}" for i, v in enumerate(rod_index) if v]
+        msg = (f"unstable: {index} unstable direction(s)"
+               + (f" (with the platform held: {', '.join(where)})" if where else "")
+               + f"; smallest stiffness eigenvalue {lam:.4g} N/m")
+        status, stable = "unstable", False
+    elif abs(lam) <= MARGINAL * scale:
+        status, stable = "marginal", False
+        msg = f"marginal: the smallest stiffness eigenvalue is {lam:.3g} N/m (a fold)"
+    else:
+        status, stable = "stable", True
+        msg = f"stable: smallest stiffness eigenvalue {lam:.4g} N/m"
+    return Stability(stable, status, msg, index, rod_index, arcs, w, lam, K_red,
+                     lay.Ls)
+
+
+def _hat(v: NDArray) -> NDArray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def condensed_stiffness(robot, sol) -> tuple[NDArray[np.float64], int]:
+    """The reduced stiffness by the second route: the rods' condensed tip stiffnesses
+    (:func:`pcmkit.rod.stability.condense_rod`) carried to the platform.
+
+    Each rod's tip pose follows the platform, dp_tip = dp_P - hat(b) dphi (b: the tip from
+    the platform point), its tip rotation with it (clamped joints), free (spherical) or free
+    about the rod axis (free twist; the second-order term of the composed rotation couples
+    the twist with the platform rotation); the tip force adds the second-order term of the
+    rotating arm, 1/2 (n b^T + b n^T) - (n . b) I. For Cosserat rods this is the inverse of
+    the solver's compliance to the integrator's symmetry error (tests/unit/test_stability.py);
+    Kirchhoff rods are condensed with their section's axial and shear stiffness, so it
+    includes the rods' stretching.
+
+    Parameters
+    ----------
+    robot : pcmkit.Robot
+    sol : pcmkit.Solution
+        A converged solution.
+
+    Returns
+    -------
+    stiffness : (6, 6) SI, as :attr:`Stability.stiffness`.
+    negatives : int
+        Unstable variations met while condensing (with the platform held).
+
+    Examples
+    --------
+    >>> import numpy as np, pcmkit
+    >>> from pcmkit.analysis.stability import condensed_stiffness
+    >>> robot = pcmkit.load_design("stewart-gough")
+    >>> sol = robot.forward(robot.home_inputs, force=[0, 0, -0.5])
+    >>> Kc, neg = condensed_stiffness(robot, sol)
+    >>> neg, bool(np.allclose(Kc, sol.stability.stiffness, rtol=1e-6, atol=1e-6))
+    (0, True)
+    """
+    H, rod_index, _ = _condense(robot, sol)
+    return H, int(rod_index.sum())
+
+
+def _condense(robot, sol):
+    """(condensed platform stiffness, unstable variations per rod, their arc lengths)."""
+    lay = robot._layout
+    s, Y = sol._arrays[0], sol._arrays[1]
+    nseg = Y.shape[1] - 1
+    H = np.zeros((6, 6))
+    rod_index = np.zeros(lay.n_rods, dtype=np.int64)
+    arcs = []
+    for i in range(lay.n_rods):
+        joint = int(lay.joint[i])
+        twist = bool(lay.reduced[i]) and joint == K.CLAMPED
+        c = condense_rod(Y[i], float(s[i, -1]) / nseg, stability_parameters(lay.prm[i]),
+                         twist, robot._kern)
+        negatives = c.negatives
+        arcs.append(c.conjugate_arcs)
+        P, tip = c.tip_stiffness, c.tip_state
+        Rk = _rotation_of(tip[3:7])
+        b = tip[0:3] - sol.position
+        n = tip[7:10]
+        T = np.zeros((6, 6))
+        T[0:3, 0:3] = np.eye(3)
+        T[0:3, 3:6] = -_hat(b)
+        T[3:6, 3:6] = Rk.T
+        if joint == K.SPHERICAL:
+            piv = P[3:6, 3:6]
+            negatives += int(np.count_nonzero(np.linalg.eigvalsh(piv) < 0))
+            Pp = P[0:3, 0:3] - P[0:3, 3:6] @ np.linalg.solve(piv, P[3:6, 0:3])
+            H += T[0:3].T @ Pp @ T[0:3]
+        elif joint == K.CLAMPED:
+            H += T.T @ P @ T
+        else:
+            e = np.zeros(6)
+            e[5] = 1.0
+            G = Rk.T @ tip[10:13]  # body moment at the tip (no torsion)
+            coupling = np.zeros(6)
+            coupling[3:6] = 0.5 * Rk @ np.cross([0.0, 0.0, 1.0], G)
+            hxp = T.T @ (P @ e) + coupling
+            hpp = float(P[5, 5])
+            negatives += int(hpp < 0)
+            H += T.T @ P @ T - np.outer(hxp, hxp) / hpp
+        H[3:6, 3:6] += 0.5 * (np.outer(n, b) + np.outer(b, n)) - (n @ b) * np.eye(3)
+        rod_index[i] = negatives
+    return 0.5 * (H + H.T), rod_index, tuple(arcs)
+
+
+def _rotation_of(q: NDArray) -> NDArray:
+    from ..rotations import matrix_from_quaternion
+
+    return matrix_from_quaternion(q / np.linalg.norm(q))
