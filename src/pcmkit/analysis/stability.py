@@ -2,7 +2,7 @@
 
 An equilibrium is stable when the second variation of the total potential energy is
 positive definite on the variations the joints allow, with the actuator inputs held
-(docs/model.md, "Stability"; the criterion of Till and Rucker, "Elastic stability of
+(docs/model.md section 2.6; the criterion of Till and Rucker, "Elastic stability of
 Cosserat rods and parallel continuum robots", IEEE T-RO 33(3), 2017). Split the variations
 into those that keep the platform still (each rod on its own, both ends held) and the
 platform's six: by Haynsworth's inertia additivity the number of unstable directions is
