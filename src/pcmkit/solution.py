@@ -119,6 +119,10 @@ class Solution:
     tip_forces, tip_moments : (N, 3) n_i(L), m_i(L).
     joint_tilt : (N,) angle between each rod's tip tangent and its distal joint's mounting axis
         (``RodSpec.mounting_axis``, turned with the platform), rad.
+    events : tuple of str
+        What the solver did beyond the plain load ramp: the order it applied the loads in,
+        and each fold where the branch ended and the platform snapped (load fraction, how
+        far the platform moved).
     stability, stable : elastic stability of the equilibrium with the inputs held (computed
         on first access; see :mod:`pcmkit.analysis.stability`).
     max_strain : (N,) maximum bending strain per rod.
@@ -151,6 +155,7 @@ class Solution:
     jacobian_evaluations: int = 0
     state: SolverState | None = field(default=None, repr=False, compare=False)
     stability_fn: Any = field(default=None, repr=False, compare=False)  # sol -> Stability
+    events: tuple[str, ...] = ()
 
     @cached_property
     def stability(self) -> Any:
@@ -268,4 +273,5 @@ class Solution:
             "within_material_limits": self.within_material_limits,
             "stable": self.stable,
             "stability": None if self.stability is None else self.stability.to_dict(),
+            "events": list(self.events),
         }

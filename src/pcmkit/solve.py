@@ -352,6 +352,8 @@ class _NewtonResult:
     residual_norm: float
     jacobian_evaluations: int = 0
     tips: NDArray | None = None  # (N, 13) rod tips at the state, when known
+    fraction: float = 1.0  # of a continuation path: how far it got (the state is there)
+    step_limit: bool = False  # the continuation stopped at the caller's step limit
 
 
 @dataclass(frozen=True)
@@ -885,7 +887,18 @@ def solve(robot, kind: str, inputs=None, position=None, orientation=None, force=
                                  max_iterations, max_continuation_steps)
         total_it += its
         total_jev += res.jacobian_evaluations
+    events: tuple[str, ...] = ()
+    if not res.converged and res.status == "continuation_failed" and not res.step_limit:
+        from ._robust import robust_continuation
+
+        res, its, jev, events = robust_continuation(
+            robot, start_state, start_prob, prob, res, ws, tol, step_tol, max_iterations,
+            max_continuation_steps)
+        total_it += its
+        total_jev += jev
     sol = _build_solution(robot, res, prob, total_it, total_jev)
+    if events:
+        sol = _replace(sol, events=events, message=res.message)
     if sol.converged and kind == "inverse" and enforce_limits:
         bad = _limit_violation(robot, sol.inputs)
         if bad:
@@ -900,13 +913,14 @@ def _problem_of(sol: Solution, kind: str, robot) -> _Problem:
 
 
 def _continuation(robot, state: SolverState, start: _Problem, target: _Problem, ws,
-                  tol, step_tol, max_iterations, max_steps):
+                  tol, step_tol, max_iterations, max_steps,
+                  max_step: float = CONTINUATION_MAX_STEP):
     """Follow the straight path from ``start`` to ``target`` in adaptive, bounded steps.
 
     The path is ``target.interpolate(start, t)``, t from 0 to 1 (inputs or pose, and load,
-    all linear in t). It starts with equal steps of at most CONTINUATION_MAX_STEP
-    continuation steps (:func:`_distance`). A step is accepted when Newton converges (to the
-    loose CONTINUATION_TOL at intermediate points, to ``tol`` at t = 1) and the result is on
+    all linear in t). It starts with equal steps of at most ``max_step`` (default
+    CONTINUATION_MAX_STEP) continuation steps (:func:`_distance`). A step is accepted when
+    Newton converges (to the loose CONTINUATION_TOL at intermediate points, to ``tol`` at t = 1) and the result is on
     the branch the step started from (:func:`_on_branch`); otherwise it is halved and
     retried from the last accepted point. After an accepted step that converged in at most
     CONTINUATION_GOOD_ITERATIONS iterations the step grows again (doubles, up to the first
@@ -916,7 +930,7 @@ def _continuation(robot, state: SolverState, start: _Problem, target: _Problem, 
     Returns (result, Newton iterations of all steps, rejected ones included); the result's
     ``jacobian_evaluations`` counts all steps too.
     """
-    n_first = max(1.0, np.ceil(_distance(robot, start, target) / CONTINUATION_MAX_STEP - 1e-9))
+    n_first = max(1.0, np.ceil(_distance(robot, start, target) / max_step - 1e-9))
     dt_max = 1.0 / n_first
     t, dt = 0.0, dt_max
     state_prob = start
@@ -958,7 +972,8 @@ def _continuation(robot, state: SolverState, start: _Problem, target: _Problem, 
         return last, total
     msg = f"continuation stopped at {t:.3g} of the way from the start ({reason})"
     return _NewtonResult(state, False, "continuation_failed", msg, total,
-                         last.residual_norm if last else np.inf, jev), total
+                         last.residual_norm if last else np.inf, jev, fraction=t,
+                         step_limit=steps > max_steps), total
 
 
 def _home_state(robot, home: Solution, prob: _Problem) -> SolverState:

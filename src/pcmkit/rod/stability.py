@@ -135,6 +135,21 @@ def segment_stiffness(y_a: NDArray, length: float, nsteps: int, prm: NDArray,
     return 0.5 * (S + S.T), y_b
 
 
+#: a segment of the condensation is at most this fraction of the rod's bending length
+#: sqrt(EI / |n|) and of EI / |m|: one RK4 step is then accurate enough that its stiffness
+#: is symmetric to ~1e-5 (the grid of a solution can be coarser, for thin rods in tension)
+SEGMENT_FRACTION = 0.25
+
+
+def _substeps(y: NDArray, step: float, prm: NDArray) -> int:
+    """Sub-segments of one grid step for the condensation (at least 1)."""
+    EI = 1.0 / max(prm[0], prm[1])
+    n = float(np.linalg.norm(y[7:10]))
+    m = float(np.linalg.norm(y[10:13]))
+    length = min(np.sqrt(EI / n) if n > 0 else np.inf, EI / m if m > 0 else np.inf)
+    return max(1, int(np.ceil(step / (SEGMENT_FRACTION * length))))
+
+
 @dataclass(frozen=True)
 class RodCondensation:
     """A rod's stiffness at its tip after its interior nodes are eliminated.
@@ -190,25 +205,31 @@ def condense_rod(Y: NDArray, step: float, prm: NDArray, free_base_twist: bool = 
     negatives = 0
     arcs: list[float] = []
     P = np.zeros((6, 6))
+    first = True
     for k in range(n):
-        S, _ = segment_stiffness(np.ascontiguousarray(Y[k]), step, 1, prm, kern)
-        Saa, Sab, Sba, Sbb = S[0:6, 0:6], S[0:6, 6:12], S[6:12, 0:6], S[6:12, 6:12]
-        if k == 0:
-            P = Sbb.copy()
-            if free_base_twist:
-                piv = Saa[5, 5]
-                if piv < 0:
-                    negatives += 1
-                    arcs.append(0.0)
-                P -= np.outer(Sba[:, 5], Sab[5, :]) / piv
-            continue
-        piv = P + Saa
-        w = np.linalg.eigvalsh(piv)
-        neg = int(np.count_nonzero(w < 0))
-        if neg:
-            negatives += neg
-            arcs.extend([k * step] * neg)
-        P = Sbb - Sba @ np.linalg.solve(piv, Sab)
+        y = np.ascontiguousarray(Y[k])
+        sub = _substeps(y, step, prm)
+        h = step / sub
+        for j in range(sub):
+            S, y_next = segment_stiffness(y, h, 1, prm, kern)
+            Saa, Sab, Sba, Sbb = S[0:6, 0:6], S[0:6, 6:12], S[6:12, 0:6], S[6:12, 6:12]
+            if first:
+                first = False
+                P = Sbb.copy()
+                if free_base_twist:
+                    piv = Saa[5, 5]
+                    if piv < 0:
+                        negatives += 1
+                        arcs.append(0.0)
+                    P -= np.outer(Sba[:, 5], Sab[5, :]) / piv
+            else:
+                piv = P + Saa
+                neg = int(np.count_nonzero(np.linalg.eigvalsh(piv) < 0))
+                if neg:
+                    negatives += neg
+                    arcs.extend([(k + j / sub) * step] * neg)
+                P = Sbb - Sba @ np.linalg.solve(piv, Sab)
+            y = y_next
     P = 0.5 * (P + P.T)
     return RodCondensation(negatives, np.array(arcs), P, np.array(Y[-1]))
 
