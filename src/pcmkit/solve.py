@@ -920,12 +920,13 @@ def _continuation(robot, state: SolverState, start: _Problem, target: _Problem, 
     The path is ``target.interpolate(start, t)``, t from 0 to 1 (inputs or pose, and load,
     all linear in t). It starts with equal steps of at most ``max_step`` (default
     CONTINUATION_MAX_STEP) continuation steps (:func:`_distance`). A step is accepted when
-    Newton converges (to the loose CONTINUATION_TOL at intermediate points, to ``tol`` at
-    t = 1) and the result is on the branch the step started from (:func:`_on_branch`);
-    otherwise it is halved and retried from the last accepted point. After an accepted step that converged in at most
-    CONTINUATION_GOOD_ITERATIONS iterations the step grows again (doubles, up to the first
-    one). The sequence of steps depends only on ``state``, ``start`` and ``target``, so a
-    cold start (from the memoised home solution) is deterministic.
+    Newton converges (to the loose CONTINUATION_TOL at intermediate points, to ``tol`` at t
+    = 1) and the result is on the branch the step started from (:func:`_on_branch`);
+    otherwise it is halved and retried from the last accepted point. After an accepted step
+    that converged in at most CONTINUATION_GOOD_ITERATIONS iterations the step grows again
+    (doubles, up to the first one). The sequence of steps depends only on ``state``,
+    ``start`` and ``target``, so a cold start (from the memoised home solution) is
+    deterministic.
 
     Returns (result, Newton iterations of all steps, rejected ones included); the result's
     ``jacobian_evaluations`` counts all steps too.
