@@ -655,7 +655,7 @@ def add_reproduce_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="output directory (default ./reproduction)")
     p.add_argument("--quick", action="store_true",
                    help="coarse grids and few planes (for CI)")
-    from .analysis.workspace_cli import JOBS
+    from .cli.workspace import JOBS
 
     p.add_argument("--jobs", type=JOBS, default=None, metavar="N",
                    help=f"workspace worker processes, {JOBS.text} "

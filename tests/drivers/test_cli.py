@@ -1,4 +1,4 @@
-"""``pcmkit run`` (drivers/cli.py): exit status 0 / 1 / 2 and one-line errors."""
+"""``pcmkit run`` (cli/run.py): exit status 0 / 1 / 2 and one-line errors."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pcmkit.drivers import RealClock, axis_limits
-from pcmkit.drivers.cli import add_run_parser, cmd_run, main
+from pcmkit.cli.run import add_run_parser, cmd_run, main
 from pcmkit.hardware import loads_hardware
 
 HEADER = "t_s,rho_1_m,rho_2_m,rho_3_m"

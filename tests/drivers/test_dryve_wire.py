@@ -343,7 +343,7 @@ def test_the_driver_imports_no_modbus_library():
     code = """
 import socket, sys
 sys.modules["pymodbus"] = None  # any import of it fails
-import pcmkit.drivers.cli
+import pcmkit.cli.run
 from pcmkit.drivers.dryve import OD, _CommError, _GatewayClient
 listener = socket.create_server(("127.0.0.1", 0))  # accepts, never answers
 client = _GatewayClient("127.0.0.1", listener.getsockname()[1], 0, 0.05)

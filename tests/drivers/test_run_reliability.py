@@ -32,8 +32,8 @@ from pcmkit.drivers import (
     partial_log_path,
     setpoints_from_arrays,
 )
-from pcmkit.drivers import cli as run_cli
-from pcmkit.drivers.cli import main
+from pcmkit.cli import run as run_cli
+from pcmkit.cli.run import main
 from pcmkit.drivers.setpoints import MAX_DURATION_S, MIN_INTERVAL_S
 
 HEADER = "t_s,rho_1_m,rho_2_m,rho_3_m"

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from pcmkit.analysis.cli import main
+from pcmkit.cli.analysis import main
 from pcmkit.analysis.compare import default_mount, simulate_imu
 from pcmkit.io import read_setpoints_csv, setpoint_header, write_mtmanager
 
@@ -189,7 +189,7 @@ def test_wired_into_pcmkit_cli(tmp_path):
 
 
 def test_importing_pcmkit_imports_neither_matplotlib_nor_pandas():
-    code = ("import sys, pcmkit, pcmkit.io, pcmkit.analysis, pcmkit.analysis.cli, "
+    code = ("import sys, pcmkit, pcmkit.io, pcmkit.analysis, pcmkit.cli.analysis, "
             "pcmkit.plot.trajectory\n"
             "bad = [m for m in ('matplotlib', 'pandas') if m in sys.modules]\n"
             "print(bad); sys.exit(1 if bad else 0)")

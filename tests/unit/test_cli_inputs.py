@@ -328,7 +328,7 @@ def test_a_bare_double_dash_value_is_refused(argv, capsys):
 
 
 def test_run_standalone_refuses_a_bare_double_dash_value(capsys):
-    from pcmkit.drivers.cli import main as run_main
+    from pcmkit.cli.run import main as run_main
 
     line = _one_line(capsys, run_main(["keops-delta", "x.csv", "--log=--"]))
     assert "--log: '--' is not a value" in line

@@ -10,7 +10,7 @@ import pytest
 
 import pcmkit
 from pcmkit.analysis.workspace import workspace, workspace_summary
-from pcmkit.analysis.workspace_cli import main
+from pcmkit.cli.workspace import main
 from pcmkit.io.results import points_table, read_netcdf, write_netcdf, write_points
 
 xr = pytest.importorskip("xarray")

@@ -41,7 +41,7 @@ def _planes(directory):
 
 
 def _cli(args, **kw):
-    return subprocess.Popen([sys.executable, "-m", "pcmkit.analysis.workspace_cli", *args],
+    return subprocess.Popen([sys.executable, "-m", "pcmkit.cli.workspace", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 

@@ -1,37 +1,16 @@
-"""Command-line interface: ``pcmkit designs | show | fk | ik | rod``.
+"""Commands that solve one pose or describe designs: designs, warmup, show, fk, ik,
+jacobian, ellipsoids and rod.
 
-The CLI is a thin layer over the Python API: it parses the arguments, calls
-:func:`pcmkit.load_design`, :meth:`pcmkit.Robot.forward`, :meth:`pcmkit.Robot.inverse` or
-:func:`pcmkit.solve_rod`, and prints the result as a readable report or (``--json``) as exactly
-one JSON object on stdout.
-
-Units follow the API: SI throughout (m, N, N m, Pa, rad). Actuator inputs are in the design's
-input units (m for linear guides and rod feeds, rad for rotary arms); ``--inputs-deg`` gives
-the inputs of a rotary design in degrees instead. Text reports state every unit, and give
-angles in degrees and rad.
-
-Exit status
------------
-0
-    Success.
-1
-    A solve did not converge (the reason is printed on stderr in text mode, and is the
-    ``message`` of the JSON object in ``--json`` mode).
-2
-    Bad arguments or a bad design file: one line ``pcmkit: error: ...`` on stderr.
-
-Examples
---------
->>> main(["--version"])  # doctest: +ELLIPSIS
-pcmkit ...
-0
+:func:`add_parsers` adds all but ``rod`` to the ``pcmkit`` subcommands and
+:func:`add_rod_parser` adds ``rod`` (the root adds it last, after the other groups, so that
+``pcmkit --help`` lists the commands in their usual order). Output formats and exit
+statuses are described in :mod:`pcmkit.cli`.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import os
 import re
@@ -39,45 +18,22 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ._cliargs import Range
-from ._cliargs import one_line as _one_line
+from .args import (
+    DEFAULT_DESIGN,
+    PROG,
+    Range,
+    UsageError,
+    bound_text,
+    one_line,
+    parse_numbers,
+)
+from .common import call_api, load_design, load_robot, print_json
 
-__all__ = ["DEFAULT_DESIGN", "build_parser", "main"]
+__all__ = ["FIGURE_SUFFIXES", "ROD_LENGTH", "ROD_POISSON", "ROD_RADIUS", "ROD_STEPS",
+           "ROD_YOUNGS", "add_parsers", "add_rod_parser"]
 
-#: Design used when a command is given no DESIGN argument.
-DEFAULT_DESIGN = "keops-delta"
-
-_PROG = "pcmkit"
 _ANGLE_UNIT = "rad"
 
-# Options taking a value that may start with "-" (a negative number): argparse would read
-# "--force -1,0,0" as a missing value, so such pairs are joined into "--force=-1,0,0".
-_VALUE_OPTIONS = frozenset(
-    {
-        "--inputs",
-        "--inputs-deg",
-        "--force",
-        "--moment",
-        "--position",
-        "--orientation",
-        "--tip-force",
-        "--tip-moment",
-        "--length",
-        "--radius",
-        "--youngs",
-        "--poisson",
-        "--steps",
-        # options of the analysis commands (trajectory, compare, path) taking vectors
-        "--mount",
-        "--offset",
-        "--center",
-        "--to",
-        "--z",
-    }
-)
-_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
-
-# Argument names used by the API in its ValueError messages -> the CLI option they come from.
 _SOLVE_OPTIONS = {
     "inputs": "--inputs",
     "force": "--force",
@@ -96,22 +52,6 @@ _ROD_OPTIONS = {
     "model": "--model",
 }
 
-
-#: Largest magnitude of each component of a vector option, and its unit: a sane range, far
-#: beyond any load or pose of these robots, so that a typo (1e308) is refused at once.
-VECTOR_BOUNDS = {
-    "--force": (1e6, "N"),
-    "--moment": (1e5, "N m"),
-    "--tip-force": (1e6, "N"),
-    "--tip-moment": (1e5, "N m"),
-    "--position": (10.0, "m"),
-    "--center": (10.0, "m"),
-    "--to": (10.0, "m"),
-    "--inputs": (1e3, "m or rad"),
-    "--inputs-deg": (1e5, "deg"),
-    "--orientation": (10.0, ""),
-    "--mount": (10.0, ""),
-}
 #: Ranges of the rod command's options.
 ROD_LENGTH = Range("--length", 1e-3, 10.0, "m")
 ROD_RADIUS = Range("--radius", 1e-6, 0.1, "m")
@@ -120,145 +60,52 @@ ROD_POISSON = Range("--poisson", -1.0, 0.5, "", lower_open=True)
 ROD_STEPS = Range("--steps", 1, 100_000, integer=True)
 
 
-def _bound_text(option: str) -> str:
-    limit, unit = VECTOR_BOUNDS[option]
-    return f"each within +-{limit:g}" + (f" {unit}" if unit else "")
+def _add(sub: Any, name: str, help_text: str,
+         handler: Callable[[argparse.Namespace], int]) -> argparse.ArgumentParser:
+    p = sub.add_parser(name, help=help_text, description=help_text, allow_abbrev=False)
+    p.set_defaults(handler=handler)
+    return p
 
 
-class UsageError(Exception):
-    """A bad command-line argument or design; the CLI prints it and exits with status 2."""
+def _design_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "design",
+        metavar="DESIGN",
+        nargs="?",
+        default=DEFAULT_DESIGN,
+        help=f"built-in design name or TOML file path (default {DEFAULT_DESIGN})",
+    )
 
 
-class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors are one line and raised (not printed and exited)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        """Raise :class:`UsageError` with a one-line message naming the help command.
-
-        Parameters
-        ----------
-        message : str
-            argparse's description of the problem.
-        """
-        raise UsageError(f"{_one_line(message)} (see '{self.prog} --help')")
+def _json_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
-# ---------------------------------------------------------------------------------------------
-# entry point
-# ---------------------------------------------------------------------------------------------
+def _load_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--force", metavar="Fx,Fy,Fz",
+                   help=f"platform force, N (default 0; {bound_text('--force')})")
+    p.add_argument("--moment", metavar="Mx,My,Mz",
+                   help=f"platform moment, N m (default 0; {bound_text('--moment')})")
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``pcmkit`` command line.
+def add_parsers(sub: Any) -> None:
+    """Add designs, warmup, show, fk, ik, jacobian and ellipsoids to the subcommands.
 
     Parameters
     ----------
-    argv : sequence of str, optional
-        The arguments without the program name; default ``sys.argv[1:]``.
-
-    Returns
-    -------
-    int
-        Exit status: 0 success, 1 a solve did not converge, 2 bad arguments or design file.
-
-    Examples
-    --------
-    >>> main(["designs"])  # doctest: +ELLIPSIS
-    horizontal-delta ...
-    0
-    >>> main(["fk", "keops-delta", "--inputs", "0.3,0.3"])
-    2
+    sub : argparse._SubParsersAction
+        From ``parser.add_subparsers(...)``; each new parser gets ``handler(args) -> int``.
     """
-    parser = build_parser()
-    try:
-        args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
-        args = parser.parse_args(args_list)
-        return args.handler(args)
-    except UsageError as exc:
-        print(f"{_PROG}: error: {_one_line(str(exc))}", file=sys.stderr)
-        return 2
-    except SystemExit as exc:  # --help and --version
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-    except KeyboardInterrupt:
-        print(f"{_PROG}: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:  # e.g. "pcmkit show keops-delta | head"
-        _silence_stdout()
-        return 1
+    _add(sub, "designs", "list the built-in designs", _cmd_designs)
+    _add(sub, "warmup", "compile the solver kernels into numba's on-disk cache (setup step)",
+         _cmd_warmup)
 
+    p = _add(sub, "show", "summarise a design (actuators, rods, material, model)", _cmd_show)
+    _design_arg(p)
+    _json_arg(p)
 
-def _silence_stdout() -> None:
-    """Point stdout at /dev/null so that the interpreter's final flush does not fail."""
-    import os
-
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-    except (OSError, ValueError, AttributeError):  # stdout without a file descriptor
-        pass
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``pcmkit`` (subcommands designs, show, fk, ik, rod).
-
-    Returns
-    -------
-    argparse.ArgumentParser
-        Each subcommand's namespace has a ``handler(args) -> int``.
-
-    Examples
-    --------
-    >>> build_parser().parse_args(["fk", "--inputs", "0.3,0.3,0.3"]).design
-    'keops-delta'
-    """
-    from . import __version__
-
-    parser = _Parser(
-        prog=_PROG,
-        allow_abbrev=False,
-        description=(
-            "Statics and kinematics of parallel continuum robots. SI units (m, N, N m, Pa, "
-            "rad); actuator inputs in the design's units (m, or rad for rotary arms)."
-        ),
-        epilog="Exit status: 0 success, 1 solve did not converge, 2 bad arguments or design.",
-    )
-    parser.add_argument("--version", action="version", version=f"{_PROG} {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    sub.required = True
-
-    def add(name: str, help_text: str, handler: Callable[[argparse.Namespace], int]):
-        p = sub.add_parser(name, help=help_text, description=help_text, allow_abbrev=False)
-        p.set_defaults(handler=handler)
-        return p
-
-    def design_arg(p: argparse.ArgumentParser) -> None:
-        p.add_argument(
-            "design",
-            metavar="DESIGN",
-            nargs="?",
-            default=DEFAULT_DESIGN,
-            help=f"built-in design name or TOML file path (default {DEFAULT_DESIGN})",
-        )
-
-    def json_arg(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-
-    def load_args(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--force", metavar="Fx,Fy,Fz",
-                       help=f"platform force, N (default 0; {_bound_text('--force')})")
-        p.add_argument("--moment", metavar="Mx,My,Mz",
-                       help=f"platform moment, N m (default 0; {_bound_text('--moment')})")
-
-    add("designs", "list the built-in designs", _cmd_designs)
-    add("warmup", "compile the solver kernels into numba's on-disk cache (setup step)",
-        _cmd_warmup)
-
-    p = add("show", "summarise a design (actuators, rods, material, model)", _cmd_show)
-    design_arg(p)
-    json_arg(p)
-
-    p = add("fk", "forward kinematics: inputs (+ load) -> platform pose", _cmd_fk)
-    design_arg(p)
+    p = _add(sub, "fk", "forward kinematics: inputs (+ load) -> platform pose", _cmd_fk)
+    _design_arg(p)
     group = p.add_mutually_exclusive_group(required=True)
     group.add_argument(
         "--inputs",
@@ -270,19 +117,20 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="D1,D2,...",
         help="inputs of a rotary-arm design in degrees (instead of --inputs)",
     )
-    load_args(p)
-    json_arg(p)
+    _load_args(p)
+    _json_arg(p)
 
-    p = add("ik", "inverse kinematics: platform position (+ orientation, load) -> inputs", _cmd_ik)
-    design_arg(p)
+    p = _add(sub, "ik", "inverse kinematics: platform position (+ orientation, load) -> inputs",
+             _cmd_ik)
+    _design_arg(p)
     p.add_argument("--position", metavar="x,y,z", required=True, help="platform position, m")
     p.add_argument(
         "--orientation",
         metavar="q0,q1,q2,q3",
         help='unit quaternion, scalar first; only for "pose" designs (default: home orientation)',
     )
-    load_args(p)
-    json_arg(p)
+    _load_args(p)
+    _json_arg(p)
 
     for name, text, handler in (
         ("jacobian", "J_T, J_w, singular values, condition numbers and compliance at a pose",
@@ -290,8 +138,8 @@ def build_parser() -> argparse.ArgumentParser:
         ("ellipsoids", "translational and rotational motion ellipsoids at a pose (Figure 4)",
          _cmd_ellipsoids),
     ):
-        p = add(name, text, handler)
-        design_arg(p)
+        p = _add(sub, name, text, handler)
+        _design_arg(p)
         group = p.add_mutually_exclusive_group(required=True)
         group.add_argument("--inputs", metavar="Q1,Q2,...",
                            help="pose by FK of these inputs (design units: m; rad for arms)")
@@ -300,26 +148,22 @@ def build_parser() -> argparse.ArgumentParser:
         group.add_argument("--position", metavar="x,y,z", help="pose by IK of this position, m")
         p.add_argument("--orientation", metavar="q0,q1,q2,q3",
                        help='IK orientation (unit quaternion) for "pose" designs')
-        load_args(p)
-        json_arg(p)
+        _load_args(p)
+        _json_arg(p)
         if name == "ellipsoids":
             p.add_argument("--plot", metavar="FILE", help="write the figure (PNG, PDF, SVG)")
 
-    from .analysis.cli import add_parsers as add_analysis_parsers
-    from .analysis.workspace_cli import add_parsers as add_workspace_parsers
-    from .drivers.cli import add_run_parser
-    from .gui.cli import add_gui_parser
-    from .reproduce import add_reproduce_parser
 
-    add_analysis_parsers(sub)  # path, trajectory, compare
-    add_workspace_parsers(sub)  # workspace, workspace-plot
-    add_run_parser(sub)
-    add_gui_parser(sub)
-    add_reproduce_parser(sub)
+def add_rod_parser(sub: Any) -> None:
+    """Add ``rod`` (one cantilever rod) to the subcommands.
 
-    p = add(
-        "rod", "one cantilever rod: base clamped at the origin (tangent +z), tip load", _cmd_rod
-    )
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        From ``parser.add_subparsers(...)``; the parser gets ``handler(args) -> int``.
+    """
+    p = _add(sub, "rod",
+             "one cantilever rod: base clamped at the origin (tangent +z), tip load", _cmd_rod)
     p.add_argument("--length", type=ROD_LENGTH, required=True,
                    help=f"rod length, m ({ROD_LENGTH.text})")
     p.add_argument("--radius", type=ROD_RADIUS, required=True,
@@ -329,26 +173,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--poisson", type=ROD_POISSON, required=True,
                    help="Poisson ratio, in (-1, 0.5)")
     p.add_argument("--tip-force", metavar="Fx,Fy,Fz", required=True,
-                   help=f"tip force, N ({_bound_text('--tip-force')})")
+                   help=f"tip force, N ({bound_text('--tip-force')})")
     p.add_argument("--tip-moment", metavar="Mx,My,Mz",
-                   help=f"tip moment, N m (default 0; {_bound_text('--tip-moment')})")
+                   help=f"tip moment, N m (default 0; {bound_text('--tip-moment')})")
     p.add_argument(
         "--model", choices=("kirchhoff", "cosserat"), default="kirchhoff", help="rod model"
     )
     p.add_argument("--steps", type=ROD_STEPS, default=200,
                    help=f"RK4 steps along the rod (200; {ROD_STEPS.text})")
-    json_arg(p)
-    return parser
-
-
-# ---------------------------------------------------------------------------------------------
-# commands
-# ---------------------------------------------------------------------------------------------
+    _json_arg(p)
 
 
 def _cmd_warmup(args: argparse.Namespace) -> int:
     """Compile and cache the kernels: ``pcmkit warmup``."""
-    from .warmup import warmup
+    from ..warmup import warmup
 
     seconds = warmup(verbose=True)
     print(f"numba kernels compiled and cached in {seconds:.1f} s")
@@ -356,7 +194,7 @@ def _cmd_warmup(args: argparse.Namespace) -> int:
 
 
 def _cmd_designs(args: argparse.Namespace) -> int:
-    from .design import builtin_designs, load_builtin
+    from ..design import builtin_designs, load_builtin
 
     names = builtin_designs()
     width = max(len(n) for n in names)
@@ -368,39 +206,39 @@ def _cmd_designs(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    design = _load_design(args.design)
+    design = load_design(args.design)
     summary = _design_summary(design)
     if args.json:
-        _print_json(summary)
+        print_json(summary)
     else:
         print(_design_text(summary))
     return 0
 
 
 def _cmd_fk(args: argparse.Namespace) -> int:
-    robot = _load(args.design)
+    robot = load_robot(args.design)
     inputs, option = _read_inputs(robot, args)
-    force = _parse_numbers("--force", args.force, 3)
-    moment = _parse_numbers("--moment", args.moment, 3)
+    force = parse_numbers("--force", args.force, 3)
+    moment = parse_numbers("--moment", args.moment, 3)
     options = dict(_SOLVE_OPTIONS, inputs=option)
-    sol = _api(options, robot.forward, inputs, force=force, moment=moment)
+    sol = call_api(options, robot.forward, inputs, force=force, moment=moment)
     return _report_solution(robot, sol, args.json, "forward kinematics")
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
-    robot = _load(args.design)
-    position = _parse_numbers("--position", args.position, 3)
-    orientation = _parse_numbers("--orientation", args.orientation, 4)
+    robot = load_robot(args.design)
+    position = parse_numbers("--position", args.position, 3)
+    orientation = parse_numbers("--orientation", args.orientation, 4)
     if orientation is not None and robot.design.principal != "pose":
         raise UsageError(
             f"--orientation: design {robot.name!r} controls the platform position only (its "
             "orientation is parasitic and solved for); leave out --orientation"
         )
-    force = _parse_numbers("--force", args.force, 3)
-    moment = _parse_numbers("--moment", args.moment, 3)
+    force = parse_numbers("--force", args.force, 3)
+    moment = parse_numbers("--moment", args.moment, 3)
     try:
-        sol = _api(_SOLVE_OPTIONS, robot.inverse, position, orientation, force=force,
-                   moment=moment)
+        sol = call_api(_SOLVE_OPTIONS, robot.inverse, position, orientation, force=force,
+                       moment=moment)
     except UsageError as exc:
         if orientation is not None and str(exc).startswith("--orientation"):
             norm = math.sqrt(math.fsum(q * q for q in orientation))
@@ -416,23 +254,23 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 def _pose_solution(args: argparse.Namespace) -> tuple[Any, Any]:
     """Solve the pose asked for by --inputs/--inputs-deg (FK) or --position (IK)."""
-    robot = _load(args.design)
-    force = _parse_numbers("--force", args.force, 3)
-    moment = _parse_numbers("--moment", args.moment, 3)
+    robot = load_robot(args.design)
+    force = parse_numbers("--force", args.force, 3)
+    moment = parse_numbers("--moment", args.moment, 3)
     if args.position is not None:
-        position = _parse_numbers("--position", args.position, 3)
-        orientation = _parse_numbers("--orientation", args.orientation, 4)
+        position = parse_numbers("--position", args.position, 3)
+        orientation = parse_numbers("--orientation", args.orientation, 4)
         if orientation is not None and robot.design.principal != "pose":
             raise UsageError(f"--orientation: design {robot.name!r} controls the platform "
                              "position only; leave out --orientation")
-        sol = _api(_SOLVE_OPTIONS, robot.inverse, position, orientation, force=force,
-                   moment=moment)
+        sol = call_api(_SOLVE_OPTIONS, robot.inverse, position, orientation, force=force,
+                       moment=moment)
     else:
         if args.orientation is not None:
             raise UsageError("--orientation: only with --position (IK)")
         inputs, option = _read_inputs(robot, args)
-        sol = _api(dict(_SOLVE_OPTIONS, inputs=option), robot.forward, inputs, force=force,
-                   moment=moment)
+        sol = call_api(dict(_SOLVE_OPTIONS, inputs=option), robot.forward, inputs, force=force,
+                       moment=moment)
     return robot, sol
 
 
@@ -444,7 +282,7 @@ def _matrix_text(name: str, M: Any, unit: str) -> str:
 
 def _cmd_jacobian(args: argparse.Namespace) -> int:
     """``pcmkit jacobian``: sensitivities at a converged pose."""
-    from .analysis import sensitivities
+    from ..analysis import sensitivities
 
     robot, sol = _pose_solution(args)
     if not sol.converged:
@@ -454,7 +292,7 @@ def _cmd_jacobian(args: argparse.Namespace) -> int:
         data = {"design": robot.name, "kind": sol.kind, "inputs": sol.inputs.tolist(),
                 "input_units": list(robot.input_units), "position": sol.position.tolist(),
                 "quaternion": sol.quaternion.tolist(), **sens.to_dict()}
-        _print_json(data)
+        print_json(data)
         return 0
     u = "/".join(sorted(set(robot.input_units)))
     m = sens.singularity
@@ -479,8 +317,8 @@ def _cmd_jacobian(args: argparse.Namespace) -> int:
 
 def _cmd_ellipsoids(args: argparse.Namespace) -> int:
     """``pcmkit ellipsoids``: motion ellipsoids at a converged pose, optionally plotted."""
-    from ._extras import missing_extra
-    from .analysis import motion_ellipsoids, sensitivities
+    from .._extras import missing_extra
+    from ..analysis import motion_ellipsoids, sensitivities
 
     if args.plot is not None:
         plot_problem = _figure_problem(args.plot)
@@ -494,16 +332,16 @@ def _cmd_ellipsoids(args: argparse.Namespace) -> int:
     unit = robot.input_units[0] if len(set(robot.input_units)) == 1 else "unit"
     tr, rot = motion_ellipsoids(sensitivities(robot, sol), unit)
     if args.plot:
-        from .plot.ellipsoids import plot_ellipsoids
+        from ..plot.ellipsoids import plot_ellipsoids
 
         try:
             plot_ellipsoids(tr, rot, title=f"{robot.name}: position "
                             f"[{', '.join(f'{x:.3f}' for x in sol.position)}] m", path=args.plot)
         except (OSError, ValueError) as exc:
-            raise UsageError(f"--plot: cannot write {args.plot!r}: {_one_line(str(exc))}") \
+            raise UsageError(f"--plot: cannot write {args.plot!r}: {one_line(str(exc))}") \
                 from None
     if args.json:
-        _print_json({"design": robot.name, "position": sol.position.tolist(),
+        print_json({"design": robot.name, "position": sol.position.tolist(),
                      "inputs": sol.inputs.tolist(), "translational": tr.to_dict(),
                      "rotational": rot.to_dict(), "plot": args.plot})
         return 0
@@ -533,7 +371,7 @@ def _figure_problem(path: str) -> str | None:
     >>> _figure_problem("fig")
     "unknown figure format '(none)' of 'fig'; use a name ending in .png, .pdf or .svg"
     """
-    from ._files import output_problem
+    from .._files import output_problem
 
     suffix = os.path.splitext(path)[1].lower()
     if suffix not in FIGURE_SUFFIXES:
@@ -543,16 +381,16 @@ def _figure_problem(path: str) -> str | None:
 
 
 def _cmd_rod(args: argparse.Namespace) -> int:
-    from . import solve_rod
+    from .. import solve_rod
 
     if args.radius > args.length:
         raise UsageError(f"--radius: {args.radius:g} m is more than --length {args.length:g} m "
                          "(a rod is slender)")
     if not args.poisson < 0.5:
         raise UsageError(f"--poisson: must be in (-1, 0.5), got {args.poisson:g}")
-    tip_force = _parse_numbers("--tip-force", args.tip_force, 3)
-    tip_moment = _parse_numbers("--tip-moment", args.tip_moment, 3) or [0.0, 0.0, 0.0]
-    sol = _api(
+    tip_force = parse_numbers("--tip-force", args.tip_force, 3)
+    tip_moment = parse_numbers("--tip-moment", args.tip_moment, 3) or [0.0, 0.0, 0.0]
+    sol = call_api(
         _ROD_OPTIONS,
         solve_rod,
         args.length,
@@ -565,121 +403,14 @@ def _cmd_rod(args: argparse.Namespace) -> int:
         steps=args.steps,
     )
     if args.json:
-        _print_json(sol.to_dict())
+        print_json(sol.to_dict())
     else:
         print(_rod_text(args, sol, tip_force, tip_moment))
     if not sol.converged:
         if not args.json:
-            print(f"{_PROG}: rod solve did not converge: {sol.message}", file=sys.stderr)
+            print(f"{PROG}: rod solve did not converge: {sol.message}", file=sys.stderr)
         return 1
     return 0
-
-
-# ---------------------------------------------------------------------------------------------
-# argument helpers
-# ---------------------------------------------------------------------------------------------
-
-
-def _join_negative_values(argv: list[str]) -> list[str]:
-    """Join ``--opt -1,2,3`` into ``--opt=-1,2,3`` so argparse takes it as the value.
-
-    Parameters
-    ----------
-    argv : list of str
-
-    Returns
-    -------
-    list of str
-
-    Examples
-    --------
-    >>> _join_negative_values(["fk", "--force", "-1,0,0", "--json"])
-    ['fk', '--force=-1,0,0', '--json']
-    >>> _join_negative_values(["fk", "--force", "--json"])
-    ['fk', '--force', '--json']
-    >>> _join_negative_values(["rod", "--length=--"])
-    Traceback (most recent call last):
-    ...
-    pcmkit.cli.UsageError: --length: '--' is not a value
-    """
-    out: list[str] = []
-    i = 0
-    while i < len(argv):
-        token = argv[i]
-        if token == "--":
-            out.extend(argv[i:])
-            break
-        if token.startswith("--") and token.endswith("=--"):
-            # argparse would hand the option an empty list instead of a string
-            raise UsageError(f"{token[:-3]}: '--' is not a value")
-        nxt = argv[i + 1] if i + 1 < len(argv) else None
-        if token in _VALUE_OPTIONS and nxt is not None and _NEGATIVE_VALUE.match(nxt):
-            out.append(f"{token}={nxt}")
-            i += 2
-        else:
-            out.append(token)
-            i += 1
-    return out
-
-
-def _parse_numbers(option: str, text: str | None, count: int | None = None,
-                   context: str = "", hint: str = "") -> list[float] | None:
-    """Parse a comma-separated list of finite numbers given to ``option``.
-
-    Parameters
-    ----------
-    option : str
-        The option name, used in the error messages.
-    text : str or None
-        The value; None (option not given) gives None.
-    count : int, optional
-        The required number of values.
-    context : str
-        Inserted in the count message, e.g. ``" for keops-delta"``.
-    hint : str
-        Appended to the count message, e.g. ``" (inputs in m, m, m)"``.
-
-    Returns
-    -------
-    list of float or None
-
-    Raises
-    ------
-    UsageError
-        For a wrong count, an empty item, a non-number, NaN or an infinity.
-
-    Examples
-    --------
-    >>> _parse_numbers("--force", "0, 0,50", 3)
-    [0.0, 0.0, 50.0]
-    >>> _parse_numbers("--force", "0,0", 3)
-    Traceback (most recent call last):
-    ...
-    pcmkit.cli.UsageError: --force: expected 3 numbers, got 2: '0,0'
-    """
-    if text is None:
-        return None
-    items = text.split(",")
-    if count is not None and len(items) != count:
-        raise UsageError(
-            f"{option}: expected {count} numbers{context}, got {len(items)}: {text!r}{hint}"
-        )
-    values: list[float] = []
-    for k, item in enumerate(items, start=1):
-        s = item.strip()
-        if not s:
-            raise UsageError(f"{option}: number {k} is missing in {text!r}")
-        try:
-            value = float(s)
-        except ValueError:
-            raise UsageError(f"{option}: {s!r} is not a number (item {k} of {text!r})") from None
-        if not math.isfinite(value):
-            raise UsageError(f"{option}: item {k} must be a finite number, got {s!r}")
-        if option in VECTOR_BOUNDS and abs(value) > VECTOR_BOUNDS[option][0]:
-            raise UsageError(f"{option}: item {k} must be "
-                             f"{_bound_text(option).removeprefix('each ')}, got {s!r}")
-        values.append(value)
-    return values
 
 
 def _read_inputs(robot: Any, args: argparse.Namespace) -> tuple[list[float], str]:
@@ -694,77 +425,12 @@ def _read_inputs(robot: Any, args: argparse.Namespace) -> tuple[list[float], str
                 f"--inputs-deg: only for rotary-arm designs (all inputs in rad); {robot.name} "
                 f"has inputs in {', '.join(units)}: use --inputs"
             )
-        degrees = _parse_numbers("--inputs-deg", args.inputs_deg, n, context, " (degrees)")
+        degrees = parse_numbers("--inputs-deg", args.inputs_deg, n, context, " (degrees)")
         assert degrees is not None
         return [math.radians(d) for d in degrees], "--inputs-deg"
-    values = _parse_numbers("--inputs", args.inputs, n, context, hint)
+    values = parse_numbers("--inputs", args.inputs, n, context, hint)
     assert values is not None
     return values, "--inputs"
-
-
-def _check_design_name(name_or_path: str) -> None:
-    if not str(name_or_path).strip():
-        raise UsageError("DESIGN: empty; give a built-in design name (pcmkit designs) or a "
-                         "TOML file path")
-
-
-def _load(name_or_path: str) -> Any:
-    """Load a design as a Robot; a bad name or file becomes a :class:`UsageError`."""
-    import pcmkit
-
-    _check_design_name(name_or_path)
-    try:
-        return pcmkit.load_design(name_or_path)
-    except pcmkit.DesignError as exc:
-        raise UsageError(_one_line(str(exc))) from None
-
-
-def _load_design(name_or_path: str) -> Any:
-    """Load and validate a Design without building a Robot (so numba is not imported)."""
-    from .design import DesignError, load_design
-
-    _check_design_name(name_or_path)
-    try:
-        return load_design(name_or_path)
-    except DesignError as exc:
-        raise UsageError(_one_line(str(exc))) from None
-
-
-def _api(options: dict[str, str], func: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
-    """Call an API function; its ValueError becomes a UsageError naming the CLI option."""
-    try:
-        return func(*args, **kwargs)
-    except ValueError as exc:
-        message = _one_line(str(exc))
-        name = re.match(r"\w+", message)
-        option = options.get(name.group(0)) if name else None
-        if option is None and "controls the position only" in message:
-            option = options.get("orientation")
-        raise UsageError(f"{option}: {message}" if option else message) from None
-
-
-# ---------------------------------------------------------------------------------------------
-# output helpers
-# ---------------------------------------------------------------------------------------------
-
-
-def _jsonable(value: Any) -> Any:
-    """Turn NumPy values, tuples and non-finite floats (-> None) into plain JSON values."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if hasattr(value, "tolist") and not isinstance(value, str | bytes):  # NumPy array / scalar
-        return _jsonable(value.tolist())
-    if isinstance(value, bool) or value is None or isinstance(value, str | int):
-        return value
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    return str(value)
-
-
-def _print_json(obj: dict[str, Any]) -> None:
-    print(json.dumps(_jsonable(obj), allow_nan=False))
 
 
 def _num(x: Any, spec: str = ".6g") -> str:
@@ -794,12 +460,12 @@ def _report_solution(robot: Any, sol: Any, as_json: bool, what: str, note: str =
     if as_json:
         data = sol.to_dict()
         data["input_units"] = list(robot.input_units)
-        _print_json(data)
+        print_json(data)
     else:
         print(_solution_text(robot, sol, what, note))
     if not sol.converged:
         if not as_json:
-            print(f"{_PROG}: {what} did not converge ({sol.status}): {sol.message}",
+            print(f"{PROG}: {what} did not converge ({sol.status}): {sol.message}",
                   file=sys.stderr)
         return 1
     return 0
@@ -862,7 +528,7 @@ def _solution_text(robot: Any, sol: Any, what: str, note: str) -> str:
 def _rod_text(args: argparse.Namespace, sol: Any, tip_force: Any, tip_moment: Any) -> str:
     import numpy as np
 
-    from .rotations import matrix_from_quaternion
+    from ..rotations import matrix_from_quaternion
 
     p = np.asarray(sol.tip_position, dtype=float)
     lines = [
