@@ -7,8 +7,8 @@ import argparse
 import numpy as np
 import pytest
 
-from pcmkit.drivers import RealClock, axis_limits
 from pcmkit.cli.run import add_run_parser, cmd_run, main
+from pcmkit.drivers import RealClock, axis_limits
 from pcmkit.hardware import loads_hardware
 
 HEADER = "t_s,rho_1_m,rho_2_m,rho_3_m"

@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pcmkit.cli import run as run_cli
+from pcmkit.cli.run import main
 from pcmkit.drivers import (
     DEFAULT_MAX_LAG_S,
     AxisError,
@@ -32,8 +34,6 @@ from pcmkit.drivers import (
     partial_log_path,
     setpoints_from_arrays,
 )
-from pcmkit.cli import run as run_cli
-from pcmkit.cli.run import main
 from pcmkit.drivers.setpoints import MAX_DURATION_S, MIN_INTERVAL_S
 
 HEADER = "t_s,rho_1_m,rho_2_m,rho_3_m"

@@ -148,3 +148,15 @@ def test_setpoints_validate_arrays():
     sp = _sp([0, 1], [0.3, 0.31])
     with pytest.raises(ValueError):
         sp.rho[0, 0] = 1.0  # read-only
+
+
+def test_the_setpoint_module_imports_no_other_driver_module():
+    """base.py uses setpoints.py, never the other way round (no import cycle)."""
+    import ast
+    import pathlib
+
+    import pcmkit.drivers.setpoints as module
+
+    tree = ast.parse(pathlib.Path(module.__file__).read_text())
+    relative = [node for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.level]
+    assert relative == []

@@ -10,8 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from pcmkit.cli.analysis import main
 from pcmkit.analysis.compare import default_mount, simulate_imu
+from pcmkit.cli.analysis import main
 from pcmkit.io import read_setpoints_csv, setpoint_header, write_mtmanager
 
 

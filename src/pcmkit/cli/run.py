@@ -251,8 +251,8 @@ def _prepare(args: argparse.Namespace) -> _Plan:
     import pcmkit
     from pcmkit.hardware import HardwareError, load_hardware
 
-    from ..drivers.base import SafetyError, axis_limits
-    from ..drivers.setpoints import SetPointError, check_setpoints, read_setpoints
+    from ..drivers.base import SafetyError, axis_limits, check_setpoints
+    from ..drivers.setpoints import SetPointError, read_setpoints
     from ..drivers.sim import SIM_DEFAULT_ACCELERATION, SIM_DEFAULT_SPEED
 
     if not str(args.design).strip():

@@ -42,13 +42,13 @@ from .base import (
     SafetyError,
     VirtualClock,
     axis_limits,
+    check_setpoints,
     default_tracking_limit,
     partial_log_path,
 )
 from .setpoints import (
     SetPointError,
     SetPoints,
-    check_setpoints,
     parse_setpoints,
     read_setpoints,
     setpoints_from_arrays,

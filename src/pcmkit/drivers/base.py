@@ -54,12 +54,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._files import publish
+from .setpoints import SetPoints
 
 if TYPE_CHECKING:
     from ..hardware import HardwareConfig
-    from .setpoints import SetPoints
 
 __all__ = [
+    "ACCEL_RTOL",
     "APPROACH_FRACTION",
     "DEFAULT_MAX_LAG_S",
     "LOG_FLUSH_INTERVAL_S",
@@ -74,13 +75,23 @@ __all__ = [
     "RunAborted",
     "RunLog",
     "RunResult",
+    "SPEED_RTOL",
     "SafetyError",
     "VirtualClock",
     "axis_limits",
+    "check_setpoints",
     "default_tracking_limit",
     "home_inputs",
     "partial_log_path",
 ]
+
+#: Relative slack of the speed check |drho|/dt <= max_speed (rounding of the file's numbers;
+#: the speed actually sent is clipped to max_speed).
+SPEED_RTOL = 1e-6
+#: Relative slack of the acceleration check. Second differences amplify the rounding of the
+#: file's numbers; the controllers never exceed max_acceleration, which is the ramp they are
+#: given. Write the set-points with full precision (``repr``).
+ACCEL_RTOL = 1e-3
 
 #: Fraction of each axis's max_speed used by moves that are not part of a trajectory
 #: (homing approach, moving to the first set-point) unless a speed is given.
@@ -438,6 +449,91 @@ def _default_for(default: float | dict[str, float] | None, unit: str) -> float |
 
 def _input_units(design: Any) -> tuple[str, ...]:
     return tuple("rad" if a.kind == "rotary_arm" else "m" for a in design.actuators)
+
+
+def check_setpoints(setpoints: SetPoints, axes: Sequence[AxisLimits]) -> None:
+    """Refuse a set-point table that would exceed a limit of an axis (before anything moves).
+
+    Checks, for every row and axis: the target lies within the axis's limits; the speed
+    ``|rho_k - rho_{k-1}| / (t_k - t_{k-1})`` is at most max_speed; the acceleration between
+    consecutive segments (their mean speeds, placed at the segment midpoints, with rest at
+    the first and last row: a run starts and ends at rest) is at most max_acceleration.
+
+    Parameters
+    ----------
+    setpoints : SetPoints
+    axes : sequence of AxisLimits
+        From :func:`pcmkit.drivers.axis_limits` or a driver's ``axes``.
+
+    Raises
+    ------
+    SafetyError
+        One line naming the row (file line), the column and the limit.
+
+    Examples
+    --------
+    >>> from pcmkit.drivers import AxisLimits
+    >>> ax = [AxisLimits("guide 1", "linear_guide", "m", 0.0, 0.6, 0.1, 1.0, 0.3)]
+    >>> check_setpoints(SetPoints([0, 1, 2], [[0.3], [0.35], [0.35]], ("m",)), ax)
+    >>> try:
+    ...     check_setpoints(SetPoints([0, 0.1], [[0.3], [0.35]], ("m",)), ax)
+    ... except SafetyError as exc:
+    ...     print(exc)
+    <array>: set-point 1, column rho_1_m (guide 1): speed |drho|/dt = 0.5 m/s exceeds ...
+    """
+    sp = setpoints
+    if sp.n_axes != len(axes):
+        raise SafetyError(
+            f"{sp.source}: the set-points have {sp.n_axes} inputs, the robot {len(axes)}"
+        )
+    for i, ax in enumerate(axes):
+        if sp.units[i] != ax.unit:
+            raise SafetyError(
+                f"{sp.source}: column {sp.columns[i]} is in {sp.units[i]}, axis {i + 1} "
+                f"({ax.name}) in {ax.unit}"
+            )
+
+    def refuse(k: int, i: int, problem: str) -> SafetyError:
+        return SafetyError(
+            f"{sp.source}: {sp.where(k)}, column {sp.columns[i]} ({axes[i].name}): {problem}",
+            axis=i,
+            axis_name=axes[i].name,
+            label=False,  # the message names the axis by its column
+        )
+
+    rho, t = sp.rho, sp.t
+    for k in range(sp.n_setpoints):
+        for i, ax in enumerate(axes):
+            x = float(rho[k, i])
+            if not ax.lower <= x <= ax.upper:
+                raise refuse(k, i, f"{x:.6g} {ax.unit} is outside the allowed range "
+                             f"[{ax.lower:g}, {ax.upper:g}] {ax.unit}")
+    if sp.n_setpoints < 2:
+        return
+    dt = np.diff(t)
+    v = np.diff(rho, axis=0) / dt[:, None]  # mean speed of each segment
+    for k in range(1, sp.n_setpoints):
+        for i, ax in enumerate(axes):
+            s = abs(float(v[k - 1, i]))
+            if s > ax.max_speed * (1.0 + SPEED_RTOL):
+                raise refuse(k, i, f"speed |drho|/dt = {s:.6g} {ax.unit}/s exceeds max_speed "
+                             f"{ax.max_speed:g} {ax.unit}/s")
+    # velocity samples: rest at t_0, segment means at the midpoints, rest at t_end
+    tau = np.concatenate([[t[0]], 0.5 * (t[1:] + t[:-1]), [t[-1]]])
+    vel = np.vstack([np.zeros(sp.n_axes), v, np.zeros(sp.n_axes)])
+    acc = np.diff(vel, axis=0) / np.diff(tau)[:, None]  # acc[j]: between samples j and j+1
+    for j in range(acc.shape[0]):
+        k = j  # samples j and j + 1 meet at row j (rest-to-first and last-to-rest included)
+        for i, ax in enumerate(axes):
+            a = abs(float(acc[j, i]))
+            if a > ax.max_acceleration * (1.0 + ACCEL_RTOL):
+                note = ""
+                if j == 0:
+                    note = " (from rest at the first set-point)"
+                elif j == acc.shape[0] - 1:
+                    note = " (to rest at the last set-point)"
+                raise refuse(k, i, f"acceleration {a:.6g} {ax.unit}/s^2 exceeds "
+                             f"max_acceleration {ax.max_acceleration:g} {ax.unit}/s^2{note}")
 
 
 def default_tracking_limit(axes: Sequence[AxisLimits]) -> NDArray[np.float64]:
@@ -1023,8 +1119,6 @@ class Driver(abc.ABC):
             over its target at the end; ``kind="lag"``: the run fell behind its plan (all
             axes were stopped).
         """
-        from .setpoints import check_setpoints
-
         self._require("enabled")
         if not self.homed:
             raise DriverError("the axes are not referenced: call home() first", kind="state")

@@ -11,8 +11,8 @@ of inputs and ``<u>`` the unit of input i (``m`` for linear guides and rod feeds
 for rotary arms); every other column is ignored. Lines starting with ``#`` and blank lines
 are skipped. Every problem is one line naming the file, the line (the header is line 1)
 and the column, and nothing moves: :class:`SetPointError` for a malformed file,
-:class:`~pcmkit.drivers.SafetyError` (from :func:`check_setpoints`) for a table that would
-exceed a limit.
+:class:`~pcmkit.drivers.SafetyError` (from :func:`~pcmkit.drivers.check_setpoints`, beside
+the other safety rules in :mod:`pcmkit.drivers.base`) for a table that would exceed a limit.
 
 Examples
 --------
@@ -35,36 +35,22 @@ import csv
 import math
 import os
 import re
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .base import AxisLimits, SafetyError
-
 __all__ = [
-    "ACCEL_RTOL",
     "MAX_DURATION_S",
     "MAX_FILE_BYTES",
     "MIN_INTERVAL_S",
-    "SPEED_RTOL",
     "SetPointError",
     "SetPoints",
-    "check_setpoints",
     "parse_setpoints",
     "read_setpoints",
     "setpoints_from_arrays",
 ]
-
-#: Relative slack of the speed check |drho|/dt <= max_speed (rounding of the file's numbers;
-#: the speed actually sent is clipped to max_speed).
-SPEED_RTOL = 1e-6
-#: Relative slack of the acceleration check. Second differences amplify the rounding of the
-#: file's numbers; the controllers never exceed max_acceleration, which is the ramp they are
-#: given. Write the set-points with full precision (``repr``).
-ACCEL_RTOL = 1e-3
 
 #: Longest set-point table, s (t[-1] - t[0]): one run of the rig, not an endless loop.
 MAX_DURATION_S = 3600.0
@@ -385,91 +371,6 @@ def _number(text: str, source: str, line: int, column: str) -> float:
         raise SetPointError(source, f"must be a finite number, got {s!r}", line=line,
                             column=column)
     return x
-
-
-def check_setpoints(setpoints: SetPoints, axes: Sequence[AxisLimits]) -> None:
-    """Refuse a set-point table that would exceed a limit of an axis (before anything moves).
-
-    Checks, for every row and axis: the target lies within the axis's limits; the speed
-    ``|rho_k - rho_{k-1}| / (t_k - t_{k-1})`` is at most max_speed; the acceleration between
-    consecutive segments (their mean speeds, placed at the segment midpoints, with rest at
-    the first and last row: a run starts and ends at rest) is at most max_acceleration.
-
-    Parameters
-    ----------
-    setpoints : SetPoints
-    axes : sequence of AxisLimits
-        From :func:`pcmkit.drivers.axis_limits` or a driver's ``axes``.
-
-    Raises
-    ------
-    SafetyError
-        One line naming the row (file line), the column and the limit.
-
-    Examples
-    --------
-    >>> from pcmkit.drivers import AxisLimits
-    >>> ax = [AxisLimits("guide 1", "linear_guide", "m", 0.0, 0.6, 0.1, 1.0, 0.3)]
-    >>> check_setpoints(SetPoints([0, 1, 2], [[0.3], [0.35], [0.35]], ("m",)), ax)
-    >>> try:
-    ...     check_setpoints(SetPoints([0, 0.1], [[0.3], [0.35]], ("m",)), ax)
-    ... except SafetyError as exc:
-    ...     print(exc)
-    <array>: set-point 1, column rho_1_m (guide 1): speed |drho|/dt = 0.5 m/s exceeds ...
-    """
-    sp = setpoints
-    if sp.n_axes != len(axes):
-        raise SafetyError(
-            f"{sp.source}: the set-points have {sp.n_axes} inputs, the robot {len(axes)}"
-        )
-    for i, ax in enumerate(axes):
-        if sp.units[i] != ax.unit:
-            raise SafetyError(
-                f"{sp.source}: column {sp.columns[i]} is in {sp.units[i]}, axis {i + 1} "
-                f"({ax.name}) in {ax.unit}"
-            )
-
-    def refuse(k: int, i: int, problem: str) -> SafetyError:
-        return SafetyError(
-            f"{sp.source}: {sp.where(k)}, column {sp.columns[i]} ({axes[i].name}): {problem}",
-            axis=i,
-            axis_name=axes[i].name,
-            label=False,  # the message names the axis by its column
-        )
-
-    rho, t = sp.rho, sp.t
-    for k in range(sp.n_setpoints):
-        for i, ax in enumerate(axes):
-            x = float(rho[k, i])
-            if not ax.lower <= x <= ax.upper:
-                raise refuse(k, i, f"{x:.6g} {ax.unit} is outside the allowed range "
-                             f"[{ax.lower:g}, {ax.upper:g}] {ax.unit}")
-    if sp.n_setpoints < 2:
-        return
-    dt = np.diff(t)
-    v = np.diff(rho, axis=0) / dt[:, None]  # mean speed of each segment
-    for k in range(1, sp.n_setpoints):
-        for i, ax in enumerate(axes):
-            s = abs(float(v[k - 1, i]))
-            if s > ax.max_speed * (1.0 + SPEED_RTOL):
-                raise refuse(k, i, f"speed |drho|/dt = {s:.6g} {ax.unit}/s exceeds max_speed "
-                             f"{ax.max_speed:g} {ax.unit}/s")
-    # velocity samples: rest at t_0, segment means at the midpoints, rest at t_end
-    tau = np.concatenate([[t[0]], 0.5 * (t[1:] + t[:-1]), [t[-1]]])
-    vel = np.vstack([np.zeros(sp.n_axes), v, np.zeros(sp.n_axes)])
-    acc = np.diff(vel, axis=0) / np.diff(tau)[:, None]  # acc[j]: between samples j and j+1
-    for j in range(acc.shape[0]):
-        k = j  # samples j and j + 1 meet at row j (rest-to-first and last-to-rest included)
-        for i, ax in enumerate(axes):
-            a = abs(float(acc[j, i]))
-            if a > ax.max_acceleration * (1.0 + ACCEL_RTOL):
-                note = ""
-                if j == 0:
-                    note = " (from rest at the first set-point)"
-                elif j == acc.shape[0] - 1:
-                    note = " (to rest at the last set-point)"
-                raise refuse(k, i, f"acceleration {a:.6g} {ax.unit}/s^2 exceeds "
-                             f"max_acceleration {ax.max_acceleration:g} {ax.unit}/s^2{note}")
 
 
 def setpoints_from_arrays(t: ArrayLike, rho: ArrayLike, robot: Any) -> SetPoints:
