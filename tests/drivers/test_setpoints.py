@@ -158,5 +158,15 @@ def test_the_setpoint_module_imports_no_other_driver_module():
     import pcmkit.drivers.setpoints as module
 
     tree = ast.parse(pathlib.Path(module.__file__).read_text())
-    relative = [node for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.level]
-    assert relative == []
+    siblings = [node.module for node in ast.walk(tree)
+                if isinstance(node, ast.ImportFrom) and node.level == 1]
+    assert siblings == []
+
+
+def test_setpoint_errors_are_file_format_errors(robot):
+    from pcmkit.io import FileFormatError
+
+    with pytest.raises(FileFormatError) as info:
+        parse_setpoints("t_s,rho_1_m\n", robot, source="x.csv")
+    assert isinstance(info.value, SetPointError)
+    assert (info.value.path, info.value.line, info.value.column) == ("x.csv", 1, None)

@@ -22,12 +22,27 @@ Exit status
 
 Examples
 --------
+>>> from pcmkit.cli import main
 >>> main(["--version"])  # doctest: +ELLIPSIS
 pcmkit ...
 0
 """
 
+from __future__ import annotations
+
+from typing import Any
+
 from .args import DEFAULT_DESIGN, VECTOR_BOUNDS, UsageError
-from .root import build_parser, main
 
 __all__ = ["DEFAULT_DESIGN", "VECTOR_BOUNDS", "UsageError", "build_parser", "main"]
+
+
+def __getattr__(name: str) -> Any:
+    # the root imports every command module: loaded on first use, so that
+    # ``python -m pcmkit.cli.workspace`` runs a module not imported before
+    if name in ("build_parser", "main"):
+        from . import root
+
+        value = globals()[name] = getattr(root, name)
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

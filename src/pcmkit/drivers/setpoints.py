@@ -41,6 +41,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..io.paths import FileFormatError
+
 __all__ = [
     "MAX_DURATION_S",
     "MAX_FILE_BYTES",
@@ -65,36 +67,45 @@ _LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _UNITS = ("m", "rad")
 
 
-class SetPointError(ValueError):
+class SetPointError(FileFormatError):
     """A set-point file is malformed; the message is one line naming the line and column.
+
+    A :class:`~pcmkit.io.FileFormatError` (``path``, ``line``, ``column``, ``reason``), so
+    that one ``except`` catches every malformed input file; its message names the column
+    without quotes.
 
     Attributes
     ----------
     source : str
+        The file (also ``path``).
     line : int or None
         1-based line of the file (the header is line 1).
     column : str or None
     problem : str
+        The problem alone (also ``reason``).
 
     Examples
     --------
     >>> str(SetPointError("a.csv", "not a number: 'x'", line=3, column="t_s"))
     "a.csv: line 3, column t_s: not a number: 'x'"
+    >>> from pcmkit.io import FileFormatError
+    >>> isinstance(SetPointError("a.csv", "empty file"), FileFormatError)
+    True
     """
 
     def __init__(self, source: str, problem: str, *, line: int | None = None,
                  column: str | None = None) -> None:
-        self.source = str(source)
+        super().__init__(source, problem, line=line, column=column)
+        self.source = self.path
         self.problem = problem
-        self.line = line
-        self.column = column
+        self.reason = problem
         where = []
         if line is not None:
             where.append(f"line {line}")
         if column is not None:
             where.append(f"column {column}")
         loc = (", ".join(where) + ": ") if where else ""
-        super().__init__(f"{self.source}: {loc}{problem}")
+        self.args = (f"{self.source}: {loc}{problem}",)
 
 
 @dataclass(frozen=True)
