@@ -1,5 +1,4 @@
-"""Commands that solve one pose or describe designs: designs, warmup, show, fk, ik,
-jacobian, ellipsoids and rod.
+"""Commands on one design or one pose: designs, warmup, show, fk, ik, jacobian, ellipsoids, rod.
 
 :func:`add_parsers` adds all but ``rod`` to the ``pcmkit`` subcommands and
 :func:`add_rod_parser` adds ``rod`` (the root adds it last, after the other groups, so that

@@ -31,7 +31,6 @@ pcmkit.drivers.setpoints.SetPointError: demo.csv: line 1: missing column rho_3_m
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 import re
@@ -41,7 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..io.paths import FileFormatError
+from ..io.paths import FileFormatError, csv_rows
 
 __all__ = [
     "MAX_DURATION_S",
@@ -63,7 +62,6 @@ MIN_INTERVAL_S = 1e-3
 MAX_FILE_BYTES = 512 * 1024 * 1024
 
 _RHO = re.compile(r"^rho_(\d+)_(.*)$")
-_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _UNITS = ("m", "rad")
 
 
@@ -88,9 +86,6 @@ class SetPointError(FileFormatError):
     --------
     >>> str(SetPointError("a.csv", "not a number: 'x'", line=3, column="t_s"))
     "a.csv: line 3, column t_s: not a number: 'x'"
-    >>> from pcmkit.io import FileFormatError
-    >>> isinstance(SetPointError("a.csv", "empty file"), FileFormatError)
-    True
     """
 
     def __init__(self, source: str, problem: str, *, line: int | None = None,
@@ -273,7 +268,7 @@ def parse_setpoints(text: str, robot: Any, *, source: str = "<string>") -> SetPo
     names = [a.name for a in design.actuators]
     units = ["rad" if a.kind == "rotary_arm" else "m" for a in design.actuators]
     n = len(names)
-    rows = _rows(text, source)
+    rows = csv_rows(text, source, SetPointError)
     if not rows:
         raise SetPointError(source, "empty file: expected a header row "
                             f"(t_s,rho_1_{units[0]},...) and set-points")
@@ -353,21 +348,6 @@ def parse_setpoints(text: str, robot: Any, *, source: str = "<string>") -> SetPo
         lines=tuple(lines),
         columns=tuple(name for name, _ in wanted[1:]),
     )
-
-
-def _rows(text: str, source: str) -> list[tuple[int, list[str]]]:
-    """(line number, fields) of the non-blank, non-comment lines."""
-    out = []
-    # \r\n, \n and a lone \r all end a line (as an editor counts them)
-    for number, line in enumerate(_LINE_BREAK.split(text), start=1):
-        stripped = line.strip()
-        if not stripped or stripped.startswith("#"):
-            continue
-        try:
-            out.append((number, next(csv.reader([line]))))
-        except csv.Error as exc:
-            raise SetPointError(source, f"not a CSV row ({exc})", line=number) from None
-    return out
 
 
 def _number(text: str, source: str, line: int, column: str) -> float:

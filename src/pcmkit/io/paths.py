@@ -50,6 +50,7 @@ __all__ = [
     "SetpointTable",
     "atomic_write_text",
     "atomic_write",
+    "csv_rows",
     "read_path_csv",
     "write_path_csv",
     "setpoint_header",
@@ -196,31 +197,54 @@ def read_text(path: str | os.PathLike) -> str:
         raise FileFormatError(path, f"cannot read: {exc.strerror or exc}") from None
 
 
-def _read_rows(path: str | os.PathLike) -> tuple[list[str], int, list[tuple[int, list[str]]]]:
-    """Header (stripped names), its line number, and the data rows with their line numbers.
+def csv_rows(text: str, path: str | os.PathLike,
+             error: type[FileFormatError] = FileFormatError) -> list[tuple[int, list[str]]]:
+    """(line number, fields) of the non-blank, non-comment lines of a CSV text.
 
-    Lines that are empty or start with ``#`` are skipped (before and after the header).
+    The line splitter of every CSV reader here and of :func:`pcmkit.drivers.read_setpoints`:
+    ``\\r\\n``, ``\\n`` and a lone ``\\r`` all end a line (as an editor counts them), and
+    lines that are empty or start with ``#`` are skipped.
+
+    Parameters
+    ----------
+    text : str
+    path : path-like
+        The file, for messages.
+    error : type
+        The error raised for a line the csv module cannot split (a subclass of
+        :class:`FileFormatError`, called as ``error(path, reason, line=...)``).
+
+    Returns
+    -------
+    list of (int, list of str)
+
+    Examples
+    --------
+    >>> csv_rows("# made by hand\\rt_s,x_m\\n\\n0,1\\n", "p.csv")
+    [(2, ['t_s', 'x_m']), (4, ['0', '1'])]
     """
-    text = read_text(path)
-    header: list[str] | None = None
-    header_line = 0
     rows: list[tuple[int, list[str]]] = []
     for lineno, raw in enumerate(_LINE_BREAK.split(text), start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
         try:
-            fields = next(csv.reader([raw]))
+            rows.append((lineno, next(csv.reader([raw]))))
         except csv.Error as exc:  # e.g. a field over the csv module's size limit
-            raise FileFormatError(path, f"not a CSV row ({exc})", line=lineno) from None
-        if header is None:
-            header = [f.strip() for f in fields]
-            header_line = lineno
-        else:
-            rows.append((lineno, fields))
-    if header is None:
+            raise error(path, f"not a CSV row ({exc})", line=lineno) from None
+    return rows
+
+
+def _read_rows(path: str | os.PathLike) -> tuple[list[str], int, list[tuple[int, list[str]]]]:
+    """Header (stripped names), its line number, and the data rows with their line numbers.
+
+    Lines that are empty or start with ``#`` are skipped (before and after the header).
+    """
+    rows = csv_rows(read_text(path), path)
+    if not rows:
         raise FileFormatError(path, "empty file: expected a header row naming the columns")
-    return header, header_line, rows
+    header_line, fields = rows[0]
+    return [f.strip() for f in fields], header_line, rows[1:]
 
 
 def _number(path, lineno: int, column: str, text: str) -> float:
