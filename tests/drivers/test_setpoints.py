@@ -148,3 +148,25 @@ def test_setpoints_validate_arrays():
     sp = _sp([0, 1], [0.3, 0.31])
     with pytest.raises(ValueError):
         sp.rho[0, 0] = 1.0  # read-only
+
+
+def test_the_setpoint_module_imports_no_other_driver_module():
+    """base.py uses setpoints.py, never the other way round (no import cycle)."""
+    import ast
+    import pathlib
+
+    import pcmkit.drivers.setpoints as module
+
+    tree = ast.parse(pathlib.Path(module.__file__).read_text())
+    siblings = [node.module for node in ast.walk(tree)
+                if isinstance(node, ast.ImportFrom) and node.level == 1]
+    assert siblings == []
+
+
+def test_setpoint_errors_are_file_format_errors(robot):
+    from pcmkit.io import FileFormatError
+
+    with pytest.raises(FileFormatError) as info:
+        parse_setpoints("t_s,rho_1_m\n", robot, source="x.csv")
+    assert isinstance(info.value, SetPointError)
+    assert (info.value.path, info.value.line, info.value.column) == ("x.csv", 1, None)
