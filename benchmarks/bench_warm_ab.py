@@ -5,13 +5,13 @@ Usage::
     python benchmarks/bench_warm_ab.py af8c81e          # this tree (A) against af8c81e (B)
     python benchmarks/bench_warm_ab.py HEAD~3 --rounds 5
 
-The revision is checked out into a temporary git worktree; each round runs the paths once
-in a fresh interpreter per tree, alternating A, B (after one unmeasured run each, which
-compiles the kernels into each tree's cache). The paths: keops-delta 50 N, warm FK along a
-1 mm input path and warm IK in 1 mm steps on a circle of 20 mm radius, and the stewart-gough ICRA 2015 path (IK,
-+1 mm in y and z per solve, reversing every 100). Per path it prints the median over the
-rounds of the mean CPU time per solve (time.process_time: the machine is shared) and the
-ratio A / B. Not a test: it asserts nothing.
+The revision is checked out into a temporary git worktree; each round runs the paths once in
+a fresh interpreter per tree, alternating A, B (after one unmeasured run each, which
+compiles the kernels into each tree's cache). The paths: keops-delta 50 N, warm FK along a 1
+mm input path and warm IK in 1 mm steps on a circle of 20 mm radius, and the stewart-gough
+ICRA 2015 path (IK, +1 mm in y and z per solve, reversing every 100). Per path it prints the
+median over the rounds of the mean CPU time per solve (time.process_time: the machine is
+shared) and the ratio A / B. Not a test: it asserts nothing.
 """
 
 from __future__ import annotations

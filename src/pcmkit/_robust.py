@@ -126,5 +126,6 @@ def _finish(robot, res, prob, ws, tol, step_tol, max_iterations, its, jev, event
                 events.append("the equilibrium the ramp reached was unstable: the platform "
                               f"moved by {_moved(res.state, r.state)} to a stable one")
                 res = r
-    res.message = "converged; " + "; ".join(events) if events else res.message
+    if events:
+        res.message = "; ".join(events)
     return res, its, jev, tuple(events)

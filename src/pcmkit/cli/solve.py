@@ -409,6 +409,11 @@ def _cmd_rod(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"{PROG}: rod solve did not converge: {sol.message}", file=sys.stderr)
         return 1
+    if not sol.stable:
+        if not args.json:
+            print(f"{PROG}: rod: the shape is not a stable equilibrium "
+                  f"({sol.stability.message})", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -455,7 +460,8 @@ def _angle(rad: Any) -> str:
 
 
 def _report_solution(robot: Any, sol: Any, as_json: bool, what: str, note: str = "") -> int:
-    """Print an FK/IK Solution; return 0, or 1 if it did not converge."""
+    """Print an FK/IK Solution; return 0, or 1 if it did not converge or its equilibrium is
+    not stable (an unstable equilibrium is not where the robot stays)."""
     if as_json:
         data = sol.to_dict()
         data["input_units"] = list(robot.input_units)
@@ -465,6 +471,11 @@ def _report_solution(robot: Any, sol: Any, as_json: bool, what: str, note: str =
     if not sol.converged:
         if not as_json:
             print(f"{PROG}: {what} did not converge ({sol.status}): {sol.message}",
+                  file=sys.stderr)
+        return 1
+    if not sol.stable:
+        if not as_json:
+            print(f"{PROG}: {what}: the equilibrium is not stable ({sol.stability.message})",
                   file=sys.stderr)
         return 1
     return 0
@@ -521,6 +532,8 @@ def _solution_text(robot: Any, sol: Any, what: str, note: str) -> str:
         f"residual:        {_num(sol.residual_norm, '.3e')} (scaled max-norm)",
         f"status:          {status}",
     ]
+    if sol.converged:
+        lines.append(f"stability:       {sol.stability.message}")
     return "\n".join(lines)
 
 
@@ -552,6 +565,8 @@ def _rod_text(args: argparse.Namespace, sol: Any, tip_force: Any, tip_moment: An
         f"residual:        {_num(sol.residual_norm, '.3e')} N (tip-moment error / length)",
         f"status:          {sol.message}",
     ]
+    if sol.converged:
+        lines.append(f"stability:       {sol.stability.message}")
     return "\n".join(lines)
 
 

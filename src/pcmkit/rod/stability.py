@@ -301,8 +301,8 @@ def cantilever_stability(Y: NDArray, step: float, prm: NDArray, kern=K) -> RodSt
     index = c.negatives + tip_neg
     arcs = np.concatenate([c.conjugate_arcs, np.full(tip_neg, L)])
     if index:
-        return RodStability(False, "unstable", f"unstable: {index} unstable direction(s), "
-                            f"the first at s = {arcs.min():.4g} m", index, arcs, lam)
+        return RodStability(False, "unstable", f"unstable: {index} unstable direction(s) "
+                            f"(smallest stiffness eigenvalue {lam:.4g} N/m)", index, arcs, lam)
     if abs(lam) <= 1e-9 * scale:
         return RodStability(False, "marginal", "marginal: the smallest stiffness eigenvalue "
                             f"is {lam:.3g} N/m", 0, arcs, lam)
