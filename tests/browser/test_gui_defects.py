@@ -181,6 +181,28 @@ def test_loads_leave_a_far_branch_and_fields_match_the_pose(page, artifacts):
 
 
 # --------------------------------------------------------------------- 3. limit warnings
+def test_an_unstable_equilibrium_is_flagged_in_the_readout_and_on_its_rods(page, artifacts):
+    # Fx = 10 N, Fz = 50 N with the platform held at the home position by IK: rods 1 and 2
+    # carry 3.6 N of compression, beyond their Euler load: converged, but not stable
+    page.click("#home-reset")
+    _wait_text(page, "#readout-8", "^none reached$")
+    _apply_loads(page, [("fz", 50), ("fx", 10)])
+    assert "not a stable" not in page.inner_text("#readout-8")
+    page.fill("#ik-x", "0")
+    page.fill("#ik-y", "0")
+    page.fill("#ik-z", "460.124")
+    page.press("#ik-z", "Enter")
+    flags = _wait_text(page, "#readout-8", "not a stable equilibrium")
+    assert page.inner_text("#readout-0") == "converged"
+    assert "unstable direction" in flags
+    assert re.search(r"rod 1: 2 unstable direction\(s\) with the platform held", flags), flags
+    assert re.search(r"rod 2: 2 unstable direction\(s\) with the platform held", flags), flags
+    assert len(_trace(page, "over_limit")) > 0  # the two rods are marked on the view
+    page.screenshot(path=str(artifacts / "unstable_flag.png"))
+    page.click("#home-reset")
+    _wait_text(page, "#readout-8", "^none reached$")
+
+
 def test_limits_are_flagged_in_the_readout_and_on_the_rods(page, artifacts):
     from pcmkit.gui.figures import IDX
 
