@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from . import solve as _S
+from ._fullshoot import ramp_full
 from ._relax import relax_platform
 
 __all__ = ["robust_continuation"]
@@ -79,6 +80,15 @@ def robust_continuation(robot, start_state, start_prob, prob, failed, ws, tol, s
     jev += res.jacobian_evaluations
     if res.converged:
         return _finish(robot, res, prob, ws, tol, step_tol, max_iterations, its, jev, events)
+    # the condensed Newton loses its accuracy on rods spanning many bending lengths: the
+    # whole multiple-shooting system from the furthest point reached
+    p_f = prob.interpolate(path_start, res.fraction)
+    full, frac = ramp_full(robot, res.state, p_f, prob, tol)
+    its += full.iterations
+    if full.converged:
+        events.append(f"the condensed Newton stopped at {res.fraction:.3g} of the load: the "
+                      "uncondensed multiple-shooting system was solved from there")
+        return _finish(robot, full, prob, ws, tol, step_tol, max_iterations, its, jev, events)
     t0 = 0.0  # where the current ramp started, as a fraction of the whole path
     for _ in range(MAX_SNAPS):
         t = t0 + (1.0 - t0) * res.fraction

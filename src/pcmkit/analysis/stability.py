@@ -136,17 +136,18 @@ def stability(robot, sol) -> Stability:
     N = lay.n_rods
     if not sol.converged:
         return _undetermined(N, f"not converged ({sol.status})", lay.Ls)
+    note = ""
     try:
         K_red = sensitivities(robot, sol).stiffness
+        if not np.all(np.isfinite(K_red)):
+            raise np.linalg.LinAlgError("the compliance is singular")
+        _, rod_index, arcs = _condense(robot, sol)
     except np.linalg.LinAlgError as err:
-        return Stability(False, "marginal", f"singular equilibrium ({err}): a fold or a "
-                         "bifurcation", -1, np.full(N, -1), (), np.full(6, np.nan), 0.0,
-                         np.full((6, 6), np.nan), lay.Ls)
-    if not np.all(np.isfinite(K_red)):
-        return Stability(False, "marginal", "the compliance is singular: a fold or a "
-                         "bifurcation", -1, np.full(N, -1), (), np.full(6, np.nan), 0.0,
-                         K_red, lay.Ls)
-    _, rod_index, arcs = _condense(robot, sol)
+        # the solver's condensed Jacobian can be singular to rounding where the rods span
+        # many bending lengths: the condensed rods give the reduced stiffness stably
+        K_red, rod_index, arcs = _condense(robot, sol)
+        note = (f" (from the condensed rods: the solver Jacobian is singular to rounding, "
+                f"{err})")
     U = np.ones(6)
     U[3:] = 1.0 / lay.Ls
     Ks = 0.5 * (K_red + K_red.T) * np.outer(U, U)
@@ -166,6 +167,7 @@ def stability(robot, sol) -> Stability:
     else:
         status, stable = "stable", True
         msg = f"stable: smallest stiffness eigenvalue {lam:.4g} N/m"
+    msg += note
     return Stability(stable, status, msg, index, rod_index, arcs, w, lam, K_red,
                      lay.Ls)
 
