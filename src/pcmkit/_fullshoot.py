@@ -61,7 +61,7 @@ def _assemble(robot, st, prob, ws, sysm: _System):
         colz[9:12, 3:] = lay.Bm[i][:, :nzi - 3]
         colz_s = colz * units[zo:zo + nzi][None, :]   # SI node perturbation per scaled z
 
-        def node_cols(k):
+        def node_cols(k, o=o, nzi=nzi, colz_s=colz_s):
             """(column slice start, SI-per-scaled map) of node k's perturbation."""
             if k == 0:
                 return o, colz_s
