@@ -80,15 +80,6 @@ def robust_continuation(robot, start_state, start_prob, prob, failed, ws, tol, s
     jev += res.jacobian_evaluations
     if res.converged:
         return _finish(robot, res, prob, ws, tol, step_tol, max_iterations, its, jev, events)
-    # the condensed Newton loses its accuracy on rods spanning many bending lengths: the
-    # whole multiple-shooting system from the furthest point reached
-    p_f = prob.interpolate(path_start, res.fraction)
-    full, frac = ramp_full(robot, res.state, p_f, prob, tol)
-    its += full.iterations
-    if full.converged:
-        events.append(f"the condensed Newton stopped at {res.fraction:.3g} of the load: the "
-                      "uncondensed multiple-shooting system was solved from there")
-        return _finish(robot, full, prob, ws, tol, step_tol, max_iterations, its, jev, events)
     t0 = 0.0  # where the current ramp started, as a fraction of the whole path
     for _ in range(MAX_SNAPS):
         t = t0 + (1.0 - t0) * res.fraction
@@ -97,8 +88,19 @@ def robust_continuation(robot, start_state, start_prob, prob, failed, ws, tol, s
         before = res.state
         relaxed, why = relax_platform(robot, before, p_s)
         if relaxed is None:
+            # no fold to snap past: the condensed Newton lost its accuracy (rods spanning
+            # many bending lengths); the whole multiple-shooting system from here
+            p_t = prob.interpolate(path_start, (t - t0) / (1.0 - t0)) if t0 < 1.0 else prob
+            full, _ = ramp_full(robot, before, p_t, prob, tol)
+            its += full.iterations
+            if full.converged:
+                events.append(f"the condensed Newton stopped at {t:.3g} of the load: the "
+                              "uncondensed multiple-shooting system was solved from there")
+                return _finish(robot, full, prob, ws, tol, step_tol, max_iterations, its,
+                               jev, events)
             failed.message = (f"{failed.message}; past {t:.3g} of the load the energy descent "
-                              f"found no equilibrium ({why})")
+                              f"found no equilibrium ({why}), nor the uncondensed system "
+                              f"({full.message})")
             return failed, its, jev, tuple(events)
         r = _S._newton(robot, relaxed, p_s, ws, tol, step_tol, max_iterations)
         its += r.iterations
