@@ -120,7 +120,11 @@ def _update(robot, st, dx: NDArray, alpha: float, sysm: _System):
         e0, ev = np.cos(half), xi[:, 3:6] * k[:, None]
         q0, qv = nd[:, 3].copy(), nd[:, 4:7].copy()
         nd[:, 3] = q0 * e0 - np.sum(qv * ev, axis=1)
-        nd[:, 4:7] = q0[:, None] * ev + e0[:, None] * qv + np.cross(qv, ev)
+        cr = np.empty_like(qv)  # qv x ev, without np.cross's per-call overhead
+        cr[:, 0] = qv[:, 1] * ev[:, 2] - qv[:, 2] * ev[:, 1]
+        cr[:, 1] = qv[:, 2] * ev[:, 0] - qv[:, 0] * ev[:, 2]
+        cr[:, 2] = qv[:, 0] * ev[:, 1] - qv[:, 1] * ev[:, 0]
+        nd[:, 4:7] = q0[:, None] * ev + e0[:, None] * qv + cr
         nd[:, 3:7] /= np.linalg.norm(nd[:, 3:7], axis=1)[:, None]
     pb = sysm.n - 6
     ux = units[lay.n_z:lay.n_z + 6]
@@ -188,7 +192,7 @@ def newton_full(robot, st, prob, tol: float = _S.DEFAULT_TOL, max_iterations: in
                     evt[2] <= (1 - 1e-4 * alpha) * merit or evt[1] < tol):
                 break
             alpha *= 0.5
-            if alpha < 1e-6:
+            if alpha < 1e-3:  # a step this short is no Newton step: give up, the ramp halves
                 return _S._NewtonResult(st, False, "line_search_failed", "no decrease along "
                                         f"the Newton step (residual {norm:.3g})", it, norm,
                                         njev)
@@ -196,17 +200,24 @@ def newton_full(robot, st, prob, tol: float = _S.DEFAULT_TOL, max_iterations: in
         it += 1
 
 
+#: Newton iterations one uncondensed ramp may spend (each costs a few milliseconds): where
+#: no equilibrium is within reach it gives up in about a second or two
+RAMP_ITERATIONS = 200
+
+
 def ramp_full(robot, state, start, target, tol: float = _S.DEFAULT_TOL,
-              min_step: float = 1.0 / 1024):
+              min_step: float = 1.0 / 1024, max_total: int = RAMP_ITERATIONS):
     """Follow the straight path from ``start`` to ``target`` with :func:`newton_full` steps
-    (halved on failure, doubled after an easy one). Returns (result, fraction reached)."""
+    (halved on failure, doubled after an easy one), within ``max_total`` Newton iterations.
+    Returns (result, fraction reached)."""
     t, dt = 0.0, 1.0 / 8
     last = None
     its = 0
-    while t < 1.0:
+    while t < 1.0 and its < max_total:
         t1 = min(1.0, t + dt)
         prob = target.interpolate(start, t1)
-        r = newton_full(robot, state, prob, tol if t1 == 1.0 else _S.CONTINUATION_TOL)
+        r = newton_full(robot, state, prob, tol if t1 == 1.0 else _S.CONTINUATION_TOL,
+                        min(25, max(1, max_total - its)))
         its += r.iterations
         if r.converged:
             state, t, last = r.state, t1, r

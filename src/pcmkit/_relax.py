@@ -29,7 +29,7 @@ __all__ = ["relax_platform"]
 
 ROD_TOL = 1e-11        # scaled residual of the rods-held solve
 GRADIENT_TOL = 1e-6    # scaled platform residual at which the full Newton takes over
-MAX_ITERATIONS = 300
+MAX_ITERATIONS = 100  # descent steps before the descent gives up
 MAX_RADIUS = 0.1       # m (scaled) platform step
 MIN_RADIUS = 1e-9
 

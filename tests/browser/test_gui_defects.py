@@ -155,10 +155,11 @@ def test_loads_leave_a_far_branch_and_fields_match_the_pose(page, artifacts):
     assert _numbers(page.inner_text("#readout-2")) == pytest.approx(home_pos, abs=0.01)
     assert page.evaluate(f"() => {VIEW}._fullData[{IDX['load']}].visible") is False
 
-    # a load without equilibrium: the pose stays, and the field goes back to it
+    # a load the solver finds no equilibrium for (10 kN of compression: the rods buckle far
+    # beyond their Euler load): the pose stays, and the field goes back to it
     loads = _apply_loads(page, [("fz", 20)], loads)
     name_before = page.evaluate(f"() => {VIEW}._fullData[{IDX['load']}].name")
-    _set_load(page, "fz", 500)
+    _set_load(page, "fz", -10000)
     _wait_text(page, "#message", "no equilibrium")
     page.wait_for_function("() => document.querySelector('#load-fz').value === '20'",
                            timeout=WAIT)

@@ -16,7 +16,7 @@ import pcmkit
 from pcmkit import solve_rod
 from pcmkit.analysis.stability import condensed_stiffness, stability
 from pcmkit.rod.cantilever import rod_parameters
-from pcmkit.rod.stability import segment_stiffness, stability_parameters
+from pcmkit.rod.stability import cantilever_stability, segment_stiffness, stability_parameters
 
 L, R, E = 0.7, 0.001, 58e9
 EI = E * np.pi * R**4 / 4
@@ -28,41 +28,66 @@ def column(load_factor: float, side: float = 0.0):
                      tip_force=[side, 0.0, -load_factor * P_EULER])
 
 
+def straight_column(load_factor: float, nodes: int = 200):
+    """The straight shape of the column (an equilibrium at every load) and its check."""
+    Y = np.zeros((nodes + 1, 13))
+    Y[:, 2] = np.linspace(0.0, L, nodes + 1)
+    Y[:, 3] = 1.0
+    Y[:, 9] = -load_factor * P_EULER
+    prm = rod_parameters(EI, EI / 1.33, E * np.pi * R**2, E / 2.66 * np.pi * R**2)
+    return cantilever_stability(Y, L / nodes, prm, axisymmetric=True)
+
+
 @pytest.mark.parametrize("factor", [0.5, 0.95])
 def test_euler_column_below_the_critical_load_is_stable(factor):
-    sol = column(factor)
-    assert sol.converged
-    assert np.allclose(sol.rod.position[:, :2], 0.0)  # the straight branch
-    assert sol.stable and sol.stability.index == 0
-    assert sol.stability.min_eigenvalue > 0
+    st = straight_column(factor)
+    assert st.stable and st.index == 0 and st.min_eigenvalue > 0
+    sol = column(factor)  # the solver's answer is that straight shape
+    assert sol.converged and np.allclose(sol.rod.position[:, :2], 0.0) and sol.stable
 
 
 @pytest.mark.parametrize("factor, index", [(1.05, 2), (5.0, 2), (10.0, 4)])
 def test_euler_column_above_the_critical_load_is_unstable(factor, index):
     # two bending planes buckle together (multiplicity 2); the second mode comes at 9 P_cr
-    sol = column(factor)
-    assert sol.converged and np.allclose(sol.rod.position[:, :2], 0.0)
-    assert not sol.stable
-    assert sol.stability.status == "unstable"
-    assert sol.stability.index == index
+    st = straight_column(factor)
+    assert not st.stable and st.status == "unstable"
+    assert st.index == index
 
 
-def test_the_buckled_branch_is_stable_and_the_bent_straight_one_is_not():
-    near_straight = column(2.18, side=0.01)   # converges next to the straight shape
-    buckled = column(2.18, side=0.1)          # the side load picks the buckled shape
-    assert near_straight.converged and buckled.converged
-    assert abs(near_straight.tip_position[0]) < 0.05 < abs(buckled.tip_position[0])
-    assert not near_straight.stable and near_straight.stability.index >= 1
-    assert buckled.stable
+@pytest.mark.parametrize("nodes", [100, 400])
+def test_the_critical_load_does_not_depend_on_the_grid(nodes):
+    assert straight_column(0.99, nodes).stable
+    assert straight_column(1.01, nodes).index == 2
 
 
-def test_a_looped_cantilever_is_reported_unstable():
-    # a 12 N side load converges to a looped shape from the straight start: not a minimum
-    sol = solve_rod(L, radius=R, youngs_modulus=E, tip_force=[12.0, 0.0, 0.0])
-    if sol.converged and not sol.stable:
-        assert sol.stability.index >= 1
-    small = solve_rod(L, radius=R, youngs_modulus=E, tip_force=[1.0, 0.0, 0.0])
-    assert small.stable
+def test_compressed_columns_end_on_their_stable_buckled_shape():
+    # with a small side load (0.01 N at 2.2 P_cr) the load ramp once ended next to the
+    # straight shape, bent against the side load (unstable); now on the stable branch
+    for side in (0.01, 0.1):
+        sol = column(2.18, side=side)
+        assert sol.converged and sol.stable, sol.message
+        assert sol.tip_position[0] > 0.5  # buckled towards the side load
+
+
+def test_the_looped_shape_of_a_cantilever_is_unstable():
+    # a 12 N side load from a straight start in one Newton solve lands on a looped shape
+    # (the old solver reported it converged): its stability check says it is no minimum
+    from pcmkit.rod.cantilever import _newton, _Shooting
+
+    prm = rod_parameters(EI, EI / 1.33, E * np.pi * R**2, E / 2.66 * np.pi * R**2)
+    prm.setflags(write=False)
+    F = np.array([12.0, 0.0, 0.0])
+    sh = _Shooting(L, prm, F, np.zeros(3), 200, 1)
+    nodes, ok, _, _ = _newton(sh, sh.initial(np.cross([0, 0, L], F), F), F, np.zeros(3),
+                              1e-10, 50)
+    assert ok
+    Y = _states(sh, nodes, F)
+    angle = np.unwrap(np.arctan2(_tangent_x(Y), _tangent_z(Y)))
+    assert angle.min() < -np.pi / 2 and Y[-1, 0] < 0  # looped back, against the load
+    st = cantilever_stability(Y, L / 200, prm)
+    assert not st.stable and st.index >= 1
+    good = solve_rod(L, radius=R, youngs_modulus=E, tip_force=F)
+    assert good.converged and good.stable and good.tip_position[0] > 0.3
 
 
 def test_segment_stiffness_of_a_straight_beam_is_euler_bernoulli():
@@ -154,3 +179,23 @@ def test_failed_solutions_are_not_stable(keops):
         assert sol.stability is None and sol.stable is False
     st = stability(keops, sol)
     assert st.status in ("undetermined", "stable", "unstable", "marginal")
+
+
+def _states(sh, nodes, F):
+    from pcmkit.rod import _kernels as K
+
+    y = nodes[0].copy()
+    y[7:10] = F
+    Y = np.empty((201, 13))
+    K.integrate(y, L, 200, sh.prm, Y)
+    return Y
+
+
+def _tangent_x(Y):
+    w, x, y, z = Y[:, 3:7].T
+    return 2 * (x * z + w * y)
+
+
+def _tangent_z(Y):
+    w, x, y, z = Y[:, 3:7].T
+    return 1 - 2 * (x * x + y * y)

@@ -77,6 +77,7 @@ VECTOR_BOUNDS = {
     "--moment": (1e5, "N m"),
     "--tip-force": (1e6, "N"),
     "--tip-moment": (1e5, "N m"),
+    "--gravity": (1e3, "m/s^2"),
     "--position": (10.0, "m"),
     "--center": (10.0, "m"),
     "--to": (10.0, "m"),

@@ -49,6 +49,8 @@ _ROD_OPTIONS = {
     "tip_moment": "--tip-moment",
     "steps": "--steps",
     "model": "--model",
+    "density": "--density",
+    "gravity": "--gravity",
 }
 
 #: Ranges of the rod command's options.
@@ -57,6 +59,7 @@ ROD_RADIUS = Range("--radius", 1e-6, 0.1, "m")
 ROD_YOUNGS = Range("--youngs", 1e3, 1e13, "Pa")
 ROD_POISSON = Range("--poisson", -1.0, 0.5, "", lower_open=True)
 ROD_STEPS = Range("--steps", 1, 100_000, integer=True)
+ROD_DENSITY = Range("--density", 0.0, 1e5, "kg/m^3")
 
 
 def _add(sub: Any, name: str, help_text: str,
@@ -180,6 +183,13 @@ def add_rod_parser(sub: Any) -> None:
     )
     p.add_argument("--steps", type=ROD_STEPS, default=200,
                    help=f"RK4 steps along the rod (200; {ROD_STEPS.text})")
+    p.add_argument("--density", type=ROD_DENSITY,
+                   help=f"self-weight: the rod's density, kg/m^3 ({ROD_DENSITY.text}); "
+                        "needs --gravity")
+    p.add_argument("--gravity", metavar="gx,gy,gz",
+                   help="self-weight: gravity, m/s^2, in the rod's frame (base tangent +z; "
+                        f"e.g. 0,0,9.81 hangs the rod; {bound_text('--gravity')}); needs "
+                        "--density")
     _json_arg(p)
 
 
@@ -389,6 +399,9 @@ def _cmd_rod(args: argparse.Namespace) -> int:
         raise UsageError(f"--poisson: must be in (-1, 0.5), got {args.poisson:g}")
     tip_force = parse_numbers("--tip-force", args.tip_force, 3)
     tip_moment = parse_numbers("--tip-moment", args.tip_moment, 3) or [0.0, 0.0, 0.0]
+    if (args.density is None) != (args.gravity is None):
+        raise UsageError("--density and --gravity: give both for self-weight, or neither")
+    gravity = parse_numbers("--gravity", args.gravity, 3) or [0.0, 0.0, 0.0]
     sol = call_api(
         _ROD_OPTIONS,
         solve_rod,
@@ -400,6 +413,8 @@ def _cmd_rod(args: argparse.Namespace) -> int:
         tip_moment=tip_moment,
         model=args.model,
         steps=args.steps,
+        density=args.density or 0.0,
+        gravity=gravity,
     )
     if args.json:
         print_json(sol.to_dict())
@@ -548,7 +563,9 @@ def _rod_text(args: argparse.Namespace, sol: Any, tip_force: Any, tip_moment: An
         + ("converged" if sol.converged else "NOT CONVERGED"),
         f"rod:             length {_num(args.length)} m, radius {_num(args.radius)} m "
         f"({_num(args.radius * 1e3)} mm), E {_num(args.youngs)} Pa, nu {_num(args.poisson)}; "
-        "base clamped at the origin, tangent +z",
+        "base clamped at the origin, tangent +z"
+        + (f"; self-weight {_num(args.density)} kg/m^3 under gravity "
+           f"{args.gravity} m/s^2" if args.density else ""),
         f"tip load:        force {_vec(tip_force)} N, moment {_vec(tip_moment)} N m",
         f"tip position:    {_vec(p, '.6f')} m = {_vec(p * 1e3, '.3f')} mm",
         f"tip deflection:  {_num(math.hypot(p[0], p[1]) * 1e3, '.6g')} mm lateral (x, y)",
@@ -559,7 +576,9 @@ def _rod_text(args: argparse.Namespace, sol: Any, tip_force: Any, tip_moment: An
         tip_angle = math.acos(max(-1.0, min(1.0, float(tangent[2]))))
         lines.append(f"tip angle:       {_angle(tip_angle)} (tip tangent from +z)")
     lines += [
-        f"base reaction:   force {_vec(sol.base_force)} N, moment {_vec(sol.base_moment)} N m",
+        f"clamp reaction:  force {_vec(sol.clamp_reaction_force)} N, moment "
+        f"{_vec(sol.clamp_reaction_moment)} N m (the clamp's load on the rod; the rod's on "
+        "the clamp is the opposite)",
         f"max strain:      {_num(100 * sol.max_strain, '.4g')} %",
         f"iterations:      {sol.iterations}",
         f"residual:        {_num(sol.residual_norm, '.3e')} N (tip-moment error / length)",

@@ -266,7 +266,8 @@ class RodStability:
                 "min_eigenvalue": float(self.min_eigenvalue)}
 
 
-def cantilever_stability(Y: NDArray, step: float, prm: NDArray, kern=K) -> RodStability:
+def cantilever_stability(Y: NDArray, step: float, prm: NDArray, kern=K,
+                         axisymmetric: bool = False) -> RodStability:
     """Stability of a cantilever's equilibrium: its interior nodes condensed, then its free tip.
 
     A dead tip force has no second variation of its own; a dead tip moment is not
@@ -278,6 +279,9 @@ def cantilever_stability(Y: NDArray, step: float, prm: NDArray, kern=K) -> RodSt
     step : float
         Arc length between nodes, m.
     prm : (10,) the rod's kernel parameters (converted by :func:`stability_parameters`).
+    axisymmetric : bool
+        The loads lie along the base tangent (+z) and the section is round: turning the
+        whole shape about the z axis costs nothing, a neutral direction that is left out.
 
     Returns
     -------
@@ -294,7 +298,19 @@ def cantilever_stability(Y: NDArray, step: float, prm: NDArray, kern=K) -> RodSt
     L = step * (Y.shape[0] - 1)
     U = np.ones(6)
     U[3:] = 1.0 / L
-    w = np.linalg.eigvalsh(c.tip_stiffness * np.outer(U, U))
+    Ps = c.tip_stiffness * np.outer(U, U)
+    if axisymmetric:
+        # the neutral turn: the shape about z, each cross-section back about its own tangent
+        # by the same angle (no strain for a round rod; the clamp's frame is unchanged); at
+        # the tip dp = e3 x p, dtheta_body = R^T e3 - e3 (scaled)
+        tip = c.tip_state
+        R = _rotation(tip[3:7])
+        e3 = np.array([0.0, 0.0, 1.0])
+        v = np.concatenate([np.cross(e3, tip[0:3]), L * (R.T @ e3 - e3)])
+        if np.linalg.norm(v) > 1e-9 * L:  # a straight rod has no such turn
+            Q = np.linalg.qr(np.column_stack([v, np.eye(6)]))[0][:, 1:6]
+            Ps = Q.T @ Ps @ Q
+    w = np.linalg.eigvalsh(Ps)
     scale = float(np.max(np.abs(w)))
     lam = float(w[0])
     tip_neg = int(np.count_nonzero(w < -1e-9 * scale))
