@@ -49,7 +49,7 @@ _ROD_OPTIONS = {
     "tip_moment": "--tip-moment",
     "steps": "--steps",
     "model": "--model",
-    "density": "--density",
+    "density": "--self-weight",
     "gravity": "--gravity",
 }
 
@@ -59,7 +59,7 @@ ROD_RADIUS = Range("--radius", 1e-6, 0.1, "m")
 ROD_YOUNGS = Range("--youngs", 1e3, 1e13, "Pa")
 ROD_POISSON = Range("--poisson", -1.0, 0.5, "", lower_open=True)
 ROD_STEPS = Range("--steps", 1, 100_000, integer=True)
-ROD_DENSITY = Range("--density", 0.0, 1e5, "kg/m^3")
+ROD_DENSITY = Range("--self-weight", 0.0, 1e5, "kg/m^3")
 
 
 def _add(sub: Any, name: str, help_text: str,
@@ -183,13 +183,14 @@ def add_rod_parser(sub: Any) -> None:
     )
     p.add_argument("--steps", type=ROD_STEPS, default=200,
                    help=f"RK4 steps along the rod (200; {ROD_STEPS.text})")
-    p.add_argument("--density", type=ROD_DENSITY,
+    p.add_argument("--self-weight", "--density", dest="density", type=ROD_DENSITY,
+                   metavar="DENSITY",
                    help=f"self-weight: the rod's density, kg/m^3 ({ROD_DENSITY.text}); "
                         "needs --gravity")
     p.add_argument("--gravity", metavar="gx,gy,gz",
                    help="self-weight: gravity, m/s^2, in the rod's frame (base tangent +z; "
                         f"e.g. 0,0,9.81 hangs the rod; {bound_text('--gravity')}); needs "
-                        "--density")
+                        "--self-weight")
     _json_arg(p)
 
 
@@ -400,7 +401,8 @@ def _cmd_rod(args: argparse.Namespace) -> int:
     tip_force = parse_numbers("--tip-force", args.tip_force, 3)
     tip_moment = parse_numbers("--tip-moment", args.tip_moment, 3) or [0.0, 0.0, 0.0]
     if (args.density is None) != (args.gravity is None):
-        raise UsageError("--density and --gravity: give both for self-weight, or neither")
+        raise UsageError("--self-weight and --gravity: give both (the density and gravity), "
+                         "or neither")
     gravity = parse_numbers("--gravity", args.gravity, 3) or [0.0, 0.0, 0.0]
     sol = call_api(
         _ROD_OPTIONS,

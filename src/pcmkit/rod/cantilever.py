@@ -441,7 +441,8 @@ def _shoot(L, prm, F, M, f, outer, steps, tol, max_iterations, section=None) -> 
     sh, nodes, ok, frac, total = _continuation(L, prm, F, M, f, steps, tol, max_iterations, S)
     message = "converged" if ok else (
         f"no convergence: the load continuation reached {frac:.3g} of the requested load "
-        f"(tip force {np.round(frac * F, 6).tolist()} N, tip moment "
+        f"(requested tip force {F.tolist()} N, tip moment {M.tolist()} N m; the shape "
+        f"returned is at tip force {np.round(frac * F, 6).tolist()} N, tip moment "
         f"{np.round(frac * M, 6).tolist()} N m)")
     sol = _solution(sh, nodes, ok, message, total, frac, F, M, f, outer, steps, section)
     if ok and not sol.stable:
