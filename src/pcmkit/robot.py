@@ -257,6 +257,23 @@ class Robot:
         return solve(self, "inverse", position=position, orientation=orientation, force=force,
                      moment=moment, guess=guess, **options)
 
+    def equilibria(self, inputs: ArrayLike, force: ArrayLike | None = None,
+                   moment: ArrayLike | None = None, **options) -> list:
+        """The distinct equilibria found for one input set, each with its stability, lowest
+        potential energy first (:func:`pcmkit.analysis.equilibria.equilibria`; ``options``:
+        ``starts``, ``seed``, ``spread``, ``same``, ``walk_steps``).
+
+        Examples
+        --------
+        >>> import pcmkit
+        >>> robot = pcmkit.load_design("keops-delta")
+        >>> [e.stable for e in robot.equilibria(robot.home_inputs, starts=2)][:1]
+        [True]
+        """
+        from .analysis.equilibria import equilibria
+
+        return equilibria(self, inputs, force=force, moment=moment, **options)
+
     def home_solution(self) -> Solution:
         """The unloaded solution at the home inputs (or home pose): the start of cold solves.
 
