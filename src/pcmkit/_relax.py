@@ -74,7 +74,7 @@ def potential_energy(robot, st: SolverState, force: NDArray) -> float:
             nb = np.einsum("kji,kj->ki", R, Y[i, :, 7:10])
             e += 0.5 * np.sum(nb * nb * lay.prm[i, 3:6], axis=1)
         e -= Y[i, :, 0:3] @ lay.prm[i, 6:9]
-        V += float(np.trapezoid(e, s[i]))
+        V += float(np.sum(0.5 * (e[1:] + e[:-1]) * np.diff(s[i])))  # numpy 1.26 has no trapezoid
     return V - float((force + lay.gravity_force) @ st.position)
 
 

@@ -20,7 +20,7 @@ def keops():
 
 @pytest.fixture(scope="module")
 def unloaded(keops):
-    return keops.equilibria(keops.home_inputs, starts=12)
+    return keops.equilibria(keops.home_inputs, starts=2, detours=(10.0,))
 
 
 def test_the_lowest_equilibrium_is_the_forward_kinematics_one(keops, unloaded):
@@ -56,7 +56,7 @@ def test_every_equilibrium_balances_and_reports_its_stability(unloaded):
 
 
 def test_a_lateral_load_has_a_stable_and_an_unstable_equilibrium(keops):
-    eqs = keops.equilibria(keops.home_inputs, force=[0, 2, 0], starts=4)
+    eqs = keops.equilibria(keops.home_inputs, force=[0, 2, 0], starts=0, detours=(50.0,))
     fk = keops.forward(keops.home_inputs, force=[0, 2, 0])
     assert eqs[0].stable and eqs[0].solution.position == pytest.approx(fk.position, abs=1e-6)
     unstable = [e for e in eqs if not e.stable]

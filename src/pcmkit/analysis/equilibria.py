@@ -13,6 +13,7 @@ ordered by energy (docs/model.md section 2.7).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,9 +80,10 @@ def _walk(robot, state, prob, pose_to, steps: int):
 DETOUR_FORCES = (10.0, 50.0)
 
 
-def _detours(robot, inputs, force, moment) -> list[Solution]:
+def _detours(robot, inputs, force, moment, sizes) -> list[Solution]:
     out = []
-    for size in DETOUR_FORCES:
+    for size in sizes:
+        size = float(size)
         for axis in range(3):
             for sign in (1.0, -1.0):
                 extra = np.zeros(3)
@@ -101,7 +103,7 @@ def _detours(robot, inputs, force, moment) -> list[Solution]:
 def equilibria(robot, inputs: ArrayLike, force: ArrayLike | None = None,
                moment: ArrayLike | None = None, starts: int = 24, seed: int = 0,
                spread: float = 0.3, same: float = 1e-6, walk_steps: int = 8,
-               detours: bool = True) -> list[Equilibrium]:
+               detours: Sequence[float] = DETOUR_FORCES) -> list[Equilibrium]:
     """The distinct equilibria found for one input set, ordered by potential energy.
 
     Parameters
@@ -120,10 +122,10 @@ def equilibria(robot, inputs: ArrayLike, force: ArrayLike | None = None,
         (per 100 N) differ by less than this are the same equilibrium.
     walk_steps : int
         Steps from the FK pose to a start pose.
-    detours : bool
-        Also reach the load along detours: first to the load plus an extra force of
-        DETOUR_FORCES along +-x, +-y, +-z, then back in steps of at most 2 N (the branches a
-        load history can leave the robot on).
+    detours : sequence of float
+        Also reach the load along detours: first to the load plus an extra force of each of
+        these sizes (N; default DETOUR_FORCES) along +-x, +-y, +-z, then back in steps of at
+        most 2 N (the branches a load history can leave the robot on). Empty: none.
 
     Returns
     -------
@@ -169,8 +171,7 @@ def equilibria(robot, inputs: ArrayLike, force: ArrayLike | None = None,
             r = _S._newton(robot, cand, prob, ws, _S.DEFAULT_TOL, _S.DEFAULT_STEP_TOL, 50)
             if r.converged:
                 found.append(_S._build_solution(robot, r, prob, r.iterations))
-    if detours:
-        found.extend(_detours(robot, inputs, base.force, base.moment))
+    found.extend(_detours(robot, inputs, base.force, base.moment, detours))
     distinct: list[Solution] = []
     for sol in found:
         k = _key(sol)
