@@ -9,6 +9,7 @@ import argparse
 import json
 import re
 
+import numpy as np
 import pytest
 
 from pcmkit import reproduce as rp
@@ -92,3 +93,37 @@ def test_bad_jobs_is_a_usage_error(tmp_path, capsys):
     assert rp.main(["--quick", "--jobs", "0", "--out", str(tmp_path)]) == 2
     assert "--jobs" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_titles_follow_the_data_and_violations_are_listed(quick_run):
+    out, _ = quick_run
+    report = (out / "report.md").read_text()
+    numbers = json.loads((out / "numbers.json").read_text())
+    row7 = next(line for line in report.splitlines() if line.startswith("| Figure 7a"))
+    stops = numbers["figure7"]["stop_reasons"]
+    top = max((n, k) for k, n in stops.items() if k != "reachable")[1]
+    # "limited by the actuators" only when the actuators' stroke is what stopped it most
+    assert ("limited by the actuators' stroke" in row7) == (top == "actuator_range")
+    for axis, m in numbers["figures12_14"]["motions"].items():
+        if m["violations"]:
+            assert f"Limits violated along {axis.upper()}" in report
+            assert all(v in report for v in m["violations"])
+        else:
+            assert f"Along {axis.upper()} ({m['figure']}) no limit is violated." in report
+
+
+def test_solver_noise_is_drawn_on_a_fixed_scale():
+    import pcmkit
+    from pcmkit.analysis.trajectory import line, solve_trajectory, workspace_centre
+    from pcmkit.plot.trajectory import ANGLE_SCALE_DEG, QUATERNION_SCALE, plot_trajectory
+
+    robot = pcmkit.load_design("keops-delta")
+    traj = solve_trajectory(robot, line(workspace_centre(robot), "z", amplitude=0.01),
+                            rate=10.0)
+    assert traj.all_converged and np.abs(traj.quaternion[:, 1:]).max() < 1e-6
+    fig = plot_trajectory(traj)
+    quat = next(a for a in fig.axes if a.get_title() == "platform orientation (quaternion)")
+    angle = next(a for a in fig.axes if a.get_title().startswith("parasitic angle"))
+    assert quat.get_ylim() == pytest.approx((-QUATERNION_SCALE, QUATERNION_SCALE))
+    assert angle.get_ylim() == pytest.approx((0.0, ANGLE_SCALE_DEG))
+    assert any("model resolution" in t.get_text() for t in quat.get_legend().get_texts())

@@ -319,6 +319,38 @@ def _remove_tree(path: Path) -> None:
         shutil.rmtree(path, ignore_errors=True)
 
 
+_REASON_TEXT = {"not_converged": "no equilibrium found", "singular_det": "a singularity",
+                "singular_condition": "ill-conditioning", "singular_jt": "a J_T singularity",
+                "actuator_range": "the actuators' stroke", "joint_tilt": "the joints' tilt",
+                "strain_limit": "the strain limit", "grid_limit": "the grid's edge"}
+
+
+def stopped_by(counts: dict[str, int]) -> str:
+    """What stopped a wavefront, from a summary row's ``stop_reasons`` counts: the title a
+    workspace figure gets from its data.
+
+    Examples
+    --------
+    >>> for part in stopped_by({"reachable": 900, "not_converged": 214, "singular_jt": 57,
+    ...                         "actuator_range": 0}).split("; "):
+    ...     print(part)
+    stopped by no equilibrium found (214 points), a J_T singularity (57)
+    the actuators' stroke stopped none
+    >>> print(stopped_by({"reachable": 900, "actuator_range": 80, "not_converged": 3}))
+    limited by the actuators' stroke (80 points), then no equilibrium found (3)
+    """
+    stops = sorted(((n, k) for k, n in counts.items() if k != "reachable" and n > 0),
+                   reverse=True)
+    if not stops:
+        return "the wavefront stopped nowhere inside the grid"
+    parts = [f"{_REASON_TEXT.get(k, k)} ({n}{' points' if i == 0 else ''})"
+             for i, (n, k) in enumerate(stops)]
+    if stops[0][1] == "actuator_range":
+        return "limited by " + parts[0] + (", then " + ", ".join(parts[1:]) if parts[1:] else "")
+    tail = "" if counts.get("actuator_range", 0) else "; the actuators' stroke stopped none"
+    return "stopped by " + ", ".join(parts) + tail
+
+
 def _summary_row(row: dict[str, Any]) -> dict[str, Any]:
     keep = ("load_case", "label", "planes", "points", "volume_reachable",
             "volume_max_parasitic", "volume_low_parasitic", "cylinder_radius",
@@ -336,10 +368,12 @@ def _figures_6_7(out: Path, settings: ReproduceSettings, rec: Reproduction, fig:
     rows = workspace_summary(ds, MAX_PARASITIC_DEG, LOW_PARASITIC_DEG)
     row = next(r for r in rows if r["load_case"] == "no_load")
     rec.numbers[f"figure{fig}"] = {"design": name, **_summary_row(row)}
-    for view, letter, what in (("actuators", "a", "limited by the actuators"),
+    stopped = stopped_by(row["stop_reasons"])
+    for view, letter, what in (("actuators", "a", stopped),
                                ("parasitic", "b", "parasitic angle <= 10 deg")):
         image = f"fig{int(fig):02d}{letter}_workspace_{name}_{view}.png"
-        f = plot_workspace(ds, load_case="no_load", view=view, path=out / image)
+        f = plot_workspace(ds, load_case="no_load", view=view, path=out / image,
+                           title=f"{name} workspace, no load\n" + what.replace("; ", ";\n"))
         _close(f)
         rec.figures.append(FigureRecord(
             f"Figure {fig}{letter}", f"Workspace of {name}, no load, {what}", image, [data],
@@ -539,7 +573,19 @@ def _report(rec: Reproduction, designs: dict[str, str]) -> str:
                          f"{m['converged']} | {_f(m['max_euler_angle_deg'])} | "
                          f"{_f(m['max_tilt_deg'])} | {_f(m['central_max_euler_angle_deg'])} | "
                          f"{', '.join(_f(v, '.2g') for v in m['max_abs_e123'])} |")
-        lines += ["", "The paper's measured errors (IMU) cannot be reproduced: no recordings "
+        lines.append("")
+        for axis, m in t["motions"].items():
+            if m["violations"]:
+                lines.append(f"Limits violated along {axis.upper()} ({m['figure']}; the shaded "
+                             "bands of its angle panel):")
+                lines += [f"- {v}" for v in m["violations"]]
+                lines.append("")
+            else:
+                lines.append(f"Along {axis.upper()} ({m['figure']}) no limit is violated.")
+        lines += ["", "The quaternion and angle panels keep a fixed scale (1e-3, 0.1 deg) when "
+                  "the motion stays below it, with the model's resolution (~1e-6, against a "
+                  "discretisation 8 times finer) marked: below that the curves are noise.",
+                  "", "The paper's measured errors (IMU) cannot be reproduced: no recordings "
                   "ship with it (`pcmkit compare` does that with a log).", ""]
     lines += ["## Assumed parameters", "",
               "The paper publishes only the rod length (0.7 m), the material (Nitinol), the "

@@ -128,12 +128,17 @@ def plot_trajectory(traj: Trajectory, path: str | os.PathLike | None = None,
     ax = fig.add_subplot(grid[1, 0])
     for j in (1, 2, 3):
         ax.plot(t, traj.quaternion[:, j], label=f"e{j}")
+    _noise_floor(ax, traj.quaternion[:, 1:4], QUATERNION_SCALE, QUATERNION_RESOLUTION,
+                 symmetric=True)
     ax.set_ylabel("e1, e2, e3 (-)")
     ax.set_title("platform orientation (quaternion)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small", ncol=3)
+    ax.legend(fontsize="small", ncol=4)
     ax = fig.add_subplot(grid[2, 0], sharex=ax)
     ax.plot(t, traj.quaternion[:, 0], color="tab:blue", label="e0")
+    e0 = traj.quaternion[:, 0]
+    if np.isfinite(e0).any() and 1.0 - np.nanmin(e0) < QUATERNION_SCALE:
+        ax.set_ylim(1.0 - QUATERNION_SCALE, 1.0 + 0.1 * QUATERNION_SCALE)
     ax.set_ylabel("e0 (-)")
     ax.ticklabel_format(axis="y", useOffset=False)
     ax.set_xlabel("t (s)")
@@ -142,19 +147,52 @@ def plot_trajectory(traj: Trajectory, path: str | os.PathLike | None = None,
     ax = fig.add_subplot(grid[2, 1])
     ax.plot(t, np.degrees(traj.parasitic_angle), color=THEORY, label="parasitic angle")
     ax.plot(t, np.degrees(traj.tilt), color="tab:orange", ls="--", label="tilt")
+    _noise_floor(ax, np.degrees(np.column_stack([traj.parasitic_angle, traj.tilt])),
+                 ANGLE_SCALE_DEG, ANGLE_RESOLUTION_DEG, symmetric=False)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("angle (deg)")
     ax.set_title("parasitic angle 2 acos|e0| and tilt")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
+    labelled = False
     for v in traj.violations:
         if v.check != "singularity":
-            ax.axvspan(v.t_start, v.t_end, color="0.85", zorder=0)
+            ax.axvspan(v.t_start, v.t_end, color="#f6d0c8", zorder=0,
+                       label=None if labelled else "a limit is violated (see the report)")
+            labelled = True
+    ax.legend(fontsize="small")
     fig.suptitle(title or f"{traj.design_name}: {traj.kind} trajectory, {traj.n_points} "
                  f"set-points at {traj.rate:g} Hz")
     if path is not None:
         save_figure(fig, path)
     return fig
+
+
+#: smallest span of the quaternion and angle axes: a curve below it is drawn on this fixed
+#: scale, not blown up to fill the panel (solver and discretisation noise is ~1e-9 to 1e-6)
+QUATERNION_SCALE = 1e-3
+ANGLE_SCALE_DEG = 0.1
+#: the model's resolution, marked as a band: the pose error of the default discretisation
+#: against one 8 times finer (python benchmarks/bench_solvers.py: quaternion ~7e-7)
+QUATERNION_RESOLUTION = 1e-6
+ANGLE_RESOLUTION_DEG = float(np.degrees(2e-6))
+
+
+def _noise_floor(ax: Any, values: np.ndarray, scale: float, resolution: float,
+                 symmetric: bool) -> None:
+    """Keep a fixed axis span when the curves are smaller than ``scale``, with a band of
+    +-``resolution`` (the model's resolution) marked, so that noise is shown as noise."""
+    finite = values[np.isfinite(values)]
+    peak = float(np.max(np.abs(finite))) if finite.size else 0.0
+    if peak >= scale:
+        return
+    if symmetric:
+        ax.set_ylim(-scale, scale)
+        ax.axhspan(-resolution, resolution, color="0.8", alpha=0.6, zorder=0,
+                   label=f"model resolution (+-{resolution:.0e})")
+    else:
+        ax.set_ylim(0.0, scale)
+        ax.axhspan(0.0, resolution, color="0.8", alpha=0.6, zorder=0,
+                   label=f"model resolution ({resolution:.0e})")
 
 
 def _z_down(traj: Trajectory) -> bool:

@@ -225,16 +225,19 @@ def plot_planes(ds: Any, load_case: str | None = None, planes: Sequence[int] | N
         ax.set_xlabel("x [mm]")
     for row in axes:
         row[0].set_ylabel("y [mm]")
-    if im is not None:
-        fig.colorbar(im, ax=axes, shrink=0.8, label="parasitic angle [deg]")
     handles = {}
     for ax in fig.axes:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(lab, h)
     if handles:
+        # room below the x labels, so that the legend does not overlap them (before the
+        # colour bar takes its share of the axes' room)
+        fig.subplots_adjust(bottom=0.1 + 0.12 / rows)
         fig.legend(list(handles.values()), list(handles.keys()), loc="lower center",
-                   ncol=min(4, len(handles)), fontsize=8, title="wavefront stopped:",
-                   title_fontsize=8, frameon=False)
+                   bbox_to_anchor=(0.5, 0.0), ncol=min(4, len(handles)), fontsize=8,
+                   title="wavefront stopped:", title_fontsize=8, frameon=False)
+    if im is not None:
+        fig.colorbar(im, ax=axes, shrink=0.8, label="parasitic angle [deg]")
     fig.suptitle(f"{ds.attrs.get('design', '')} workspace planes"
                  f"{', ' + label if label else ''}", fontsize=10)
     if path is not None:
