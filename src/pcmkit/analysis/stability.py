@@ -11,8 +11,9 @@ platform's six: by Haynsworth's inertia additivity the number of unstable direct
             + negative eigenvalues of the reduced stiffness K_red (6 x 6),
 
 where K_red, the Hessian of the energy in the platform pose once every rod has settled, is
-the inverse of the compliance d(pose)/d(wrench) of the solver's own exact Jacobian
-(:func:`pcmkit.analysis.sensitivities`). The eigenvalues are reported for
+the Schur complement of the solver's own exact Jacobian on the platform pose (the inverse
+of the compliance of :func:`pcmkit.analysis.sensitivities`; :func:`reduced_stiffness`).
+Everything runs on the kernels a solve has compiled already. The eigenvalues are reported for
 K_red in scaled coordinates (rotations times the characteristic length Ls), so all are in
 N/m. Loads are dead loads at the platform reference point: conservative, so K_red is
 symmetric; an external moment is not conservative for finite rotations, and its
@@ -31,12 +32,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..rod import _kernels as K
-from ..rod.stability import condense_rod, stability_parameters
+from ..rod.stability import condense_rod, stability_parameters, substeps
 
-__all__ = ["Stability", "condensed_stiffness", "stability"]
+__all__ = ["Stability", "condensed_stiffness", "reduced_stiffness", "stability"]
 
 #: relative size (to the largest) below which the smallest eigenvalue counts as zero
 MARGINAL = 1e-9
+#: condition number of the rods' (scaled) block of the solver Jacobian beyond which its
+#: Schur complement is rounding (thin rods spanning many bending lengths, docs/model.md
+#: section 2.8): the condensed rods give the reduced stiffness there
+MAX_CONDITION = 1e12
 
 
 @dataclass(frozen=True)
@@ -130,15 +135,13 @@ def stability(robot, sol) -> Stability:
     >>> st.stable, st.index, bool(st.min_eigenvalue > 0)
     (True, 0, True)
     """
-    from .jacobian import sensitivities
-
     lay = robot._layout
     N = lay.n_rods
     if not sol.converged:
         return _undetermined(N, f"not converged ({sol.status})", lay.Ls)
     note = ""
     try:
-        K_red = sensitivities(robot, sol).stiffness
+        K_red = reduced_stiffness(robot, sol)
         if not np.all(np.isfinite(K_red)):
             raise np.linalg.LinAlgError("the compliance is singular")
         _, rod_index, arcs = _condense(robot, sol)
@@ -170,6 +173,65 @@ def stability(robot, sol) -> Stability:
     msg += note
     return Stability(stable, status, msg, index, rod_index, arcs, w, lam, K_red,
                      lay.Ls)
+
+
+def reduced_stiffness(robot, sol) -> NDArray[np.float64]:
+    """K_red: the Schur complement of the exact FK Jacobian on the platform pose, SI.
+
+    With J = [[A, B], [C, D]] (rows: the rods' tip rows, the platform balance; columns: the
+    rods' unknowns, the platform pose), K_red = D - C A^-1 B, the change of the balance
+    (force, and moment about the platform point) per platform translation and rotation once
+    the rods have settled: the inverse of the compliance of
+    :func:`pcmkit.analysis.sensitivities` (tested), from the kernels the solver compiles.
+
+    Examples
+    --------
+    >>> import numpy as np, pcmkit
+    >>> from pcmkit.analysis import sensitivities
+    >>> from pcmkit.analysis.stability import reduced_stiffness
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> sol = robot.forward(robot.home_inputs, force=[0, 0, 50])
+    >>> K = reduced_stiffness(robot, sol)
+    >>> bool(np.allclose(K, sensitivities(robot, sol).stiffness, rtol=1e-6, atol=1e-6))
+    True
+    """
+    from ..solve import _column_units
+    from .jacobian import _linearize
+
+    J, _ = _linearize(robot, sol)
+    Nz = robot._layout.n_z
+    A, B = J[:Nz, :Nz], J[:Nz, Nz:Nz + 6]
+    u = _column_units(robot)[:Nz]
+    if np.linalg.cond(A * u[None, :]) > MAX_CONDITION:
+        raise np.linalg.LinAlgError("the rods' block of the solver Jacobian is singular to "
+                                    "rounding")
+    C, D = J[Nz:Nz + 6, :Nz], J[Nz:Nz + 6, Nz:Nz + 6]
+    K = D - C @ np.linalg.solve(A, B)
+    K[3:6] *= robot._layout.Ls  # the balance's moment rows are divided by Ls
+    return K
+
+
+def _transitions(robot, sol, prms: NDArray):
+    """The solution's states on its RK4 grid and the transition matrix of every grid step
+    (integrated in as many sub-steps as the stiffest rod needs), from the solver's own
+    kernels: (s, Y, Phi)."""
+    lay = robot._layout
+    st = sol.state
+    s, Y = sol._arrays[0], sol._arrays[1]
+    N, n = lay.n_rods, Y.shape[1] - 1
+    sub = max(substeps(Y[i, k], float(s[i, -1]) / n, prms[i])
+              for i in range(N) for k in range(n))
+    _, dpos, length, dlength = robot.base_frames(st.inputs)
+    nodes = np.ascontiguousarray(Y[:, :n])
+    nr = lay.n_z + 6
+    Phi = np.empty((N, n, 12, 13))
+    robot._kern.robot_linearize(
+        nodes, length / n, dlength / n, sub, sub, prms, lay.rod_input, dpos, lay.Bm, lay.nz,
+        lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R, st.position,
+        st.rotation, sol.force + lay.gravity_force, sol.moment, lay.Ls, robot.n_inputs,
+        K.MODE_FRESH, np.empty(nr), np.empty((N, max(n - 1, 0), 12)),
+        np.empty((nr, nr + robot.n_inputs)), Phi, np.empty((N, 13)))
+    return s, Y, Phi
 
 
 def _hat(v: NDArray) -> NDArray:
@@ -218,7 +280,9 @@ def condensed_stiffness(robot, sol) -> tuple[NDArray[np.float64], int]:
 def _condense(robot, sol):
     """(condensed platform stiffness, unstable variations per rod, their arc lengths)."""
     lay = robot._layout
-    s, Y = sol._arrays[0], sol._arrays[1]
+    prms = np.array([stability_parameters(p) for p in lay.prm])
+    prms.setflags(write=False)  # as the layout's: the kernels' compiled signature
+    s, Y, Phi = _transitions(robot, sol, prms)
     nseg = Y.shape[1] - 1
     H = np.zeros((6, 6))
     rod_index = np.zeros(lay.n_rods, dtype=np.int64)
@@ -226,8 +290,8 @@ def _condense(robot, sol):
     for i in range(lay.n_rods):
         joint = int(lay.joint[i])
         twist = bool(lay.reduced[i]) and joint == K.CLAMPED
-        c = condense_rod(Y[i], float(s[i, -1]) / nseg, stability_parameters(lay.prm[i]),
-                         twist, robot._kern)
+        c = condense_rod(Y[i], float(s[i, -1]) / nseg, prms[i], twist, robot._kern,
+                         transitions=Phi[i])
         negatives = c.negatives
         arcs.append(c.conjugate_arcs)
         P, tip = c.tip_stiffness, c.tip_state

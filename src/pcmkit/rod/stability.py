@@ -29,7 +29,8 @@ from numpy.typing import NDArray
 from . import _kernels as K
 
 __all__ = ["RodCondensation", "RodStability", "cantilever_stability", "condense_rod",
-           "segment_stiffness", "stability_parameters"]
+           "segment_stiffness", "stability_parameters", "stiffness_from_transition",
+           "substeps"]
 
 
 def _hat(v: NDArray) -> NDArray:
@@ -113,6 +114,26 @@ def segment_stiffness(y_a: NDArray, length: float, nsteps: int, prm: NDArray,
     y_b = np.empty(13)
     Phi = np.empty((12, 13))
     kern.integrate_with_transition(y_a, length, nsteps, prm, y_b, Phi)
+    return stiffness_from_transition(Phi, y_a, y_b), y_b
+
+
+def stiffness_from_transition(Phi: NDArray, y_a: NDArray, y_b: NDArray) -> NDArray:
+    """The 12 x 12 stiffness of a segment from its transition matrix and end states (see
+    :func:`segment_stiffness`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pcmkit.rod.cantilever import rod_parameters
+    >>> prm = stability_parameters(rod_parameters(0.0456, 0.0343, 1.8e5, 6.9e4))
+    >>> y = np.zeros(13); y[3] = 1.0
+    >>> S, y_b = segment_stiffness(y, 0.01, 1, prm)
+    >>> Phi = np.empty((12, 13)); y_end = np.empty(13)
+    >>> from pcmkit.rod import _kernels as K
+    >>> K.integrate_with_transition(y, 0.01, 1, prm, y_end, Phi)
+    >>> bool(np.allclose(stiffness_from_transition(Phi, y, y_end), S))
+    True
+    """
     Fqq, Fqw = Phi[0:6, 0:6], Phi[0:6, 6:12]
     Fwq, Fww = Phi[6:12, 0:6], Phi[6:12, 6:12]
     Ai = np.linalg.inv(Fqw)
@@ -132,7 +153,7 @@ def segment_stiffness(y_a: NDArray, length: float, nsteps: int, prm: NDArray,
     # G_b = R^T m_b: -hat(mba) + 1/2 hat(mba) at a, hat(mbb) - 1/2 hat(mbb) at b
     S[3:6, 3:6] -= 0.5 * _hat(mba)
     S[9:12, 9:12] += 0.5 * _hat(mbb)
-    return 0.5 * (S + S.T), y_b
+    return 0.5 * (S + S.T)
 
 
 #: a segment of the condensation is at most this fraction of the rod's bending length
@@ -141,8 +162,17 @@ def segment_stiffness(y_a: NDArray, length: float, nsteps: int, prm: NDArray,
 SEGMENT_FRACTION = 0.25
 
 
-def _substeps(y: NDArray, step: float, prm: NDArray) -> int:
-    """Sub-segments of one grid step for the condensation (at least 1)."""
+def substeps(y: NDArray, step: float, prm: NDArray) -> int:
+    """Sub-segments of one grid step for the condensation (at least 1).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> y = np.zeros(13); y[3] = 1.0; y[9] = 8.0      # 8 N of tension
+    >>> prm = np.zeros(10); prm[0:3] = 1 / 0.0456
+    >>> substeps(y, 0.0175, prm)                       # a quarter of sqrt(EI / 8 N) = 19 mm
+    1
+    """
     EI = 1.0 / max(prm[0], prm[1])
     n = float(np.linalg.norm(y[7:10]))
     m = float(np.linalg.norm(y[10:13]))
@@ -172,7 +202,7 @@ class RodCondensation:
 
 
 def condense_rod(Y: NDArray, step: float, prm: NDArray, free_base_twist: bool = False,
-                 kern=K) -> RodCondensation:
+                 kern=K, transitions: NDArray | None = None) -> RodCondensation:
     """Eliminate a rod's interior nodes from its clamped base to its tip.
 
     Parameters
@@ -184,6 +214,10 @@ def condense_rod(Y: NDArray, step: float, prm: NDArray, free_base_twist: bool = 
     free_base_twist : bool
         The base may turn about the rod's axis (a clamp with free twist): its twist is one
         more variable, eliminated first.
+    transitions : (k, 12, 13), optional
+        The segments' transition matrices, computed by the caller on this grid (then no
+        segment is integrated here, nor sub-divided: the caller chose the grid); the first
+        one's rotation columns may be left out unless ``free_base_twist``.
 
     Returns
     -------
@@ -208,10 +242,14 @@ def condense_rod(Y: NDArray, step: float, prm: NDArray, free_base_twist: bool = 
     first = True
     for k in range(n):
         y = np.ascontiguousarray(Y[k])
-        sub = _substeps(y, step, prm)
+        sub = 1 if transitions is not None else substeps(y, step, prm)
         h = step / sub
         for j in range(sub):
-            S, y_next = segment_stiffness(y, h, 1, prm, kern)
+            if transitions is not None and not (k == 0 and free_base_twist):
+                y_next = np.ascontiguousarray(Y[k + 1])
+                S = stiffness_from_transition(transitions[k], y, y_next)
+            else:
+                S, y_next = segment_stiffness(y, h, 1, prm, kern)
             Saa, Sab, Sba, Sbb = S[0:6, 0:6], S[0:6, 6:12], S[6:12, 0:6], S[6:12, 6:12]
             if first:
                 first = False
