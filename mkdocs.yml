@@ -59,6 +59,7 @@ nav:
   - Reproducing the paper: reproduce.md
   - Web GUI: gui.md
   - Hardware driver: hardware.md
+  - Architecture (developers): architecture.md
   - Project status (developers): status.md
   - API reference:
       - pcmkit: api/pcmkit.md
