@@ -200,8 +200,8 @@ def newton_full(robot, st, prob, tol: float = _S.DEFAULT_TOL, max_iterations: in
         it += 1
 
 
-#: Newton iterations one uncondensed ramp may spend (each costs a few milliseconds): where
-#: no equilibrium is within reach it gives up in about a second or two
+#: Newton iterations one uncondensed ramp may spend (each a dense LU and a line search):
+#: where no equilibrium is within reach, it gives up within this bound
 RAMP_ITERATIONS = 200
 
 

@@ -176,7 +176,8 @@ class Solution:
     @property
     def stable(self) -> bool:
         """True when the solution converged and its equilibrium is stable (see
-        :attr:`stability`; computed on first access, ~10-40 ms)."""
+        :attr:`stability`; computed on first access: ~150 warm solves' worth,
+        ``python benchmarks/bench_robust.py``)."""
         st = self.stability
         return bool(st is not None and st.stable)
 

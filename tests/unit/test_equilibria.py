@@ -64,6 +64,9 @@ def test_a_lateral_load_has_a_stable_and_an_unstable_equilibrium(keops):
     assert any(e.index == 1 for e in unstable)
 
 
-def test_bad_start_count_is_refused(keops):
-    with pytest.raises(ValueError, match="starts"):
-        keops.equilibria(keops.home_inputs, starts=-1)
+@pytest.mark.parametrize("kw, name", [({"starts": -1}, "starts"), ({"walk_steps": 0}, "walk_steps"),
+                                      ({"spread": float("nan")}, "spread"),
+                                      ({"detours": (10.0, -5.0)}, "detours")])
+def test_bad_options_are_refused_by_name(keops, kw, name):
+    with pytest.raises(ValueError, match=name):
+        keops.equilibria(keops.home_inputs, **kw)

@@ -140,8 +140,16 @@ def equilibria(robot, inputs: ArrayLike, force: ArrayLike | None = None,
     >>> eqs[0].stable, len(eqs) >= 1
     (True, True)
     """
-    if not isinstance(starts, int | np.integer) or starts < 0:
+    if isinstance(starts, bool) or not isinstance(starts, int | np.integer) or starts < 0:
         raise ValueError(f"starts must be an integer >= 0, got {starts!r}")
+    if isinstance(walk_steps, bool) or not isinstance(walk_steps, int | np.integer) \
+            or walk_steps < 1:
+        raise ValueError(f"walk_steps must be an integer >= 1, got {walk_steps!r}")
+    for name, value in (("spread", spread), ("same", same)):
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    if not all(np.isfinite(float(d)) and float(d) > 0 for d in detours):
+        raise ValueError(f"detours must be forces > 0 (N), got {list(detours)!r}")
     base = robot.forward(inputs, force=force, moment=moment)
     if not base.converged:
         return []

@@ -32,7 +32,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..rod import _kernels as K
+from ..rod.reference import hat as _hat
 from ..rod.stability import condense_rod, stability_parameters, substeps
+from ..rotations import matrix_from_quaternion
 
 __all__ = ["Stability", "condensed_stiffness", "reduced_stiffness", "stability"]
 
@@ -234,10 +236,6 @@ def _transitions(robot, sol, prms: NDArray):
     return s, Y, Phi
 
 
-def _hat(v: NDArray) -> NDArray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def condensed_stiffness(robot, sol) -> tuple[NDArray[np.float64], int]:
     """The reduced stiffness by the second route: the rods' condensed tip stiffnesses
     (:func:`pcmkit.rod.stability.condense_rod`) carried to the platform.
@@ -295,7 +293,7 @@ def _condense(robot, sol):
         negatives = c.negatives
         arcs.append(c.conjugate_arcs)
         P, tip = c.tip_stiffness, c.tip_state
-        Rk = _rotation_of(tip[3:7])
+        Rk = matrix_from_quaternion(tip[3:7] / np.linalg.norm(tip[3:7]))
         b = tip[0:3] - sol.position
         n = tip[7:10]
         T = np.zeros((6, 6))
@@ -322,9 +320,3 @@ def _condense(robot, sol):
         H[3:6, 3:6] += 0.5 * (np.outer(n, b) + np.outer(b, n)) - (n @ b) * np.eye(3)
         rod_index[i] = negatives
     return 0.5 * (H + H.T), rod_index, tuple(arcs)
-
-
-def _rotation_of(q: NDArray) -> NDArray:
-    from ..rotations import matrix_from_quaternion
-
-    return matrix_from_quaternion(q / np.linalg.norm(q))

@@ -17,9 +17,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..design.schema import circular_shear_coefficient
-from ..rotations import matrix_from_quaternion
+from ..rotations import (
+    matrix_from_quaternion,
+    quaternion_from_rotation_vector,
+    quaternion_multiply,
+)
 from ..solution import RodState
 from . import _kernels as K
+from .reference import quat_log
 from .stability import RodStability, cantilever_stability
 from .stress import von_mises_stress
 
@@ -336,32 +341,16 @@ class _Shooting:
         for k in range(1, self.S):
             xi = alpha * dx[3 + 9 * (k - 1):3 + 9 * k] / self.scale
             new[k, 0:3] += xi[0:3]
-            q = _quat_mul(new[k, 3:7], _quat_exp(xi[3:6]))
+            q = quaternion_multiply(new[k, 3:7], quaternion_from_rotation_vector(xi[3:6]))
             new[k, 3:7] = q / np.linalg.norm(q)
             new[k, 10:13] += xi[6:9]
         return new
 
 
-def _quat_mul(a, b):
-    return np.array([a[0] * b[0] - a[1:] @ b[1:], *(a[0] * b[1:] + b[0] * a[1:]
-                                                     + np.cross(a[1:], b[1:]))])
-
-
-def _quat_exp(v):
-    th = float(np.linalg.norm(v))
-    if th < 1e-12:
-        return np.concatenate([[1.0], 0.5 * v])
-    return np.concatenate([[np.cos(th / 2)], np.sin(th / 2) * v / th])
-
-
 def _quat_log_rel(q_node, q_end):
     """Rotation vector of conj(q_node) (x) q_end (the end in the node's frame)."""
-    qc = q_node * np.array([1.0, -1.0, -1.0, -1.0])
-    d = _quat_mul(qc, q_end) / (q_node @ q_node)
-    if d[0] < 0:
-        d = -d
-    v = float(np.linalg.norm(d[1:]))
-    return 2.0 * d[1:] / d[0] if v < 1e-12 else 2.0 * np.arctan2(v, d[0]) * d[1:] / v
+    qc = q_node * np.array([1.0, -1.0, -1.0, -1.0]) / (q_node @ q_node)
+    return quat_log(quaternion_multiply(qc, q_end))
 
 
 def _newton(sh: _Shooting, nodes, F, M, tol, max_iterations):

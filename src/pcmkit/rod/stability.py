@@ -26,24 +26,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..rotations import matrix_from_quaternion
 from . import _kernels as K
+from .reference import hat as _hat
 
 __all__ = ["RodCondensation", "RodStability", "cantilever_stability", "condense_rod",
            "segment_stiffness", "stability_parameters", "stiffness_from_transition",
            "substeps"]
 
 
-def _hat(v: NDArray) -> NDArray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def _rotation(q: NDArray) -> NDArray:
-    w, x, y, z = q / np.sqrt(q @ q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    return matrix_from_quaternion(q / np.sqrt(q @ q))
 
 
 def stability_parameters(prm: NDArray, step: float | None = None) -> NDArray:
