@@ -101,8 +101,23 @@ def test_workspace_command(tmp_path, capsys):
     ds = read_netcdf(out)
     assert ds.attrs["limits"] == "actuator_range,joint_tilt,strain_limit"
     assert ds.attrs["stall_limit"] == 2 and ds.attrs["max_jacobians"] == 8
+    assert ds.attrs["stability"] == "fast" and ds.attrs["max_bisections"] == 2
+    assert ds["rod_index"].dims == ("z", "y", "x", "rod")
+    reach = ds["reachable"].values
+    assert np.all(ds["stiffness_min_eigenvalue"].values[reach] > 0)
+    assert np.all(ds["solves"].values[reach] >= 1)
     assert (tmp_path / "pts.csv").exists()
     assert not (tmp_path / "ws.nc.parts").exists()
+
+
+def test_workspace_command_passes_the_stability_options(tmp_path, capsys):
+    out = tmp_path / "ws.nc"
+    rc = main(["workspace", "keops-delta", "--z", "0.46", "--step", "0.02", "--max-radius",
+               "0.03", "--jobs", "1", "--no-progress", "--stability", "off",
+               "--max-bisections", "0", "--out", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    ds = read_netcdf(out)
+    assert ds.attrs["stability"] == "off" and ds.attrs["max_bisections"] == 0
 
 
 def test_workspace_command_json_and_paper_cases(tmp_path, capsys):
@@ -130,6 +145,8 @@ def test_workspace_command_json_and_paper_cases(tmp_path, capsys):
     (["--z", "0.46", "--step", "0.01", "--orientation", "1,0,0,0"], "--orientation"),
     (["--z", "0.46", "--step", "0.01", "--jobs", "0"], "--jobs"),
     (["--z", "0.46", "--step", "0.01", "--stall-limit", "-1"], "--stall-limit"),
+    (["--z", "0.46", "--step", "0.01", "--stability", "maybe"], "--stability"),
+    (["--z", "0.46", "--step", "0.01", "--max-bisections", "11"], "--max-bisections"),
 ])
 def test_workspace_command_bad_arguments(tmp_path, capsys, args, option):
     rc = main(["workspace", "keops-delta", *args, "--out", str(tmp_path / "ws.nc")])

@@ -26,6 +26,7 @@ base twist removes it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,7 +37,8 @@ from ..rod.reference import hat as _hat
 from ..rod.stability import condense_rod, stability_parameters, substeps
 from ..rotations import matrix_from_quaternion
 
-__all__ = ["Stability", "condensed_stiffness", "reduced_stiffness", "stability"]
+__all__ = ["Stability", "condensed_stiffness", "reduced_eigenvalues", "reduced_stiffness",
+           "segment_rod_index", "stability"]
 
 #: relative size (to the largest) below which the smallest eigenvalue counts as zero
 MARGINAL = 1e-9
@@ -213,6 +215,131 @@ def reduced_stiffness(robot, sol) -> NDArray[np.float64]:
     return K
 
 
+def reduced_eigenvalues(J: NDArray, layout) -> tuple[float, float]:
+    """Smallest eigenvalue of the reduced stiffness from an exact Jacobian and the largest
+    magnitude (scaled coordinates, N/m; NaN if a rod's block is singular).
+
+    The rods' block of J is block diagonal (a rod's tip rows depend on its own unknowns and
+    the platform pose only), so each rod is eliminated on its own; the workspace's compiled
+    path does the same (``pcmkit.rod._wavefront.reduced_eigenvalues``).
+
+    Parameters
+    ----------
+    J : (nr, nr + n) the exact Jacobian (columns: rods, platform pose, inputs).
+    layout : the robot's compiled layout (``robot._layout``: ``nz``, ``z_off``, ``Ls``).
+
+    Examples
+    --------
+    >>> import numpy as np, pcmkit
+    >>> from pcmkit.analysis.jacobian import _linearize
+    >>> from pcmkit.analysis.stability import reduced_eigenvalues
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> sol = robot.forward(robot.home_inputs, force=[0, 0, 50])
+    >>> lam, scale = reduced_eigenvalues(_linearize(robot, sol)[0], robot._layout)
+    >>> bool(np.isclose(lam, sol.stability.min_eigenvalue, rtol=1e-6))
+    True
+    """
+    Nz = J.shape[0] - 6
+    Kr = np.array(J[Nz:Nz + 6, Nz:Nz + 6])
+    for m, o in zip(layout.nz.tolist(), layout.z_off.tolist(), strict=True):
+        try:
+            Kr -= J[Nz:Nz + 6, o:o + m] @ np.linalg.solve(J[o:o + m, o:o + m],
+                                                          J[o:o + m, Nz:Nz + 6])
+        except np.linalg.LinAlgError:
+            return math.nan, math.nan
+    Kr[3:6] *= layout.Ls
+    U = np.ones(6)
+    U[3:] = 1.0 / layout.Ls
+    Ks = 0.5 * (Kr + Kr.T) * np.outer(U, U)
+    if not np.all(np.isfinite(Ks)):
+        return math.nan, math.nan
+    w = np.linalg.eigvalsh(Ks)
+    return float(w[0]), float(max(abs(w[0]), abs(w[-1])))
+
+
+def segment_rod_index(robot, sol, prms: NDArray, Phi: NDArray | None = None
+                      ) -> NDArray[np.int8]:
+    """Each rod's unstable variations with the platform held, on the solver's own segments.
+
+    The cheaper form of the rods' part of :func:`stability` used by the workspace maps:
+    each of the S segments of a rod is one condensation step, its stiffness from the
+    transition matrix of the solution's exact evaluation (a Kirchhoff rod's with its
+    section's shear and extension compliance added to first order), instead of segments of
+    a quarter of the bending length integrated with the stability parameters. Exact as long
+    as no segment on its own, both ends held, reaches a conjugate point (for a straight
+    segment of length l in compression, the load 4 pi^2 EI / l^2: 58 N for keops-delta's
+    rods). -1 where a segment's stiffness is singular. The compiled twin is
+    ``pcmkit.rod._wavefront.rod_indices``.
+
+    Parameters
+    ----------
+    robot : pcmkit.Robot
+    sol : pcmkit.Solution
+        A converged solution.
+    prms : (N, 10) the rods' stability parameters (:func:`stability_parameters`).
+    Phi : (N, S, 12, 13), optional
+        The segment transition matrices of the exact evaluation at ``sol`` (computed here
+        if not given).
+
+    Examples
+    --------
+    >>> import numpy as np, pcmkit
+    >>> from pcmkit.analysis.stability import segment_rod_index
+    >>> from pcmkit.rod.stability import stability_parameters
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> prms = np.array([stability_parameters(p) for p in robot._layout.prm])
+    >>> segment_rod_index(robot, robot.forward(robot.home_inputs), prms).tolist()
+    [0, 0, 0, 0, 0, 0]
+    """
+    from .jacobian import _linearize
+
+    lay = robot._layout
+    st = sol.state
+    if Phi is None:
+        _, Phi = _linearize(robot, sol)
+    pos, _, length, _ = robot.base_frames(st.inputs)
+    S = lay.n_segments
+    Y = np.concatenate([st.nodes, sol._arrays[1][:, -1:]], axis=1)
+    Y[:, 0, 0:3] = pos  # the base frames the exact evaluation set
+    Y[:, 0, 3:7] = lay.base_q
+    out = np.zeros(lay.n_rods, dtype=np.int8)
+    for i in range(lay.n_rods):
+        seg = float(length[i] / S)
+        T = Phi[i]
+        if lay.prm[i][9] < 0.5:
+            T = np.array([_with_section_compliance(T[k], Y[i, k], Y[i, k + 1], seg, prms[i])
+                          for k in range(S)])
+        try:
+            c = condense_rod(Y[i], seg, prms[i], False, robot._kern, transitions=T)
+        except np.linalg.LinAlgError:
+            out[i] = -1
+            continue
+        out[i] = c.negatives + _tip_negatives(c.tip_stiffness, int(lay.joint[i]))
+    return out
+
+
+def _with_section_compliance(Phi: NDArray, y_a: NDArray, y_b: NDArray, length: float,
+                             prm: NDArray) -> NDArray:
+    """A Kirchhoff segment's transition matrix with its section's compliance added to
+    d(end position)/d(start force): length/2 (R_a C R_a^T + R_b C R_b^T), C = diag(prm[3:6])
+    (the inextensible map has no axial term: its segment stiffness would not be finite)."""
+    C = np.diag(prm[3:6])
+    Ra, Rb = (matrix_from_quaternion(y[3:7] / np.linalg.norm(y[3:7])) for y in (y_a, y_b))
+    out = np.array(Phi)
+    out[0:3, 6:9] += 0.5 * length * (Ra @ C @ Ra.T + Rb @ C @ Rb.T)
+    return out
+
+
+def _tip_negatives(P: NDArray, joint: int) -> int:
+    """Unstable directions the tip joint frees (its rotations for a spherical joint, the
+    twist about the rod for a free-twist one) in the rod's tip stiffness P."""
+    if joint == K.SPHERICAL:
+        return int(np.count_nonzero(np.linalg.eigvalsh(P[3:6, 3:6]) < 0))
+    if joint == K.CLAMPED:
+        return 0
+    return int(P[5, 5] < 0)
+
+
 def _transitions(robot, sol, prms: NDArray):
     """The solution's states on its RK4 grid and the transition matrix of every grid step
     (integrated in as many sub-steps as the stiffest rod needs), from the solver's own
@@ -300,9 +427,9 @@ def _condense(robot, sol):
         T[0:3, 0:3] = np.eye(3)
         T[0:3, 3:6] = -_hat(b)
         T[3:6, 3:6] = Rk.T
+        negatives += _tip_negatives(P, joint)
         if joint == K.SPHERICAL:
             piv = P[3:6, 3:6]
-            negatives += int(np.count_nonzero(np.linalg.eigvalsh(piv) < 0))
             Pp = P[0:3, 0:3] - P[0:3, 3:6] @ np.linalg.solve(piv, P[3:6, 0:3])
             H += T[0:3].T @ Pp @ T[0:3]
         elif joint == K.CLAMPED:
@@ -315,7 +442,6 @@ def _condense(robot, sol):
             coupling[3:6] = 0.5 * Rk @ np.cross([0.0, 0.0, 1.0], G)
             hxp = T.T @ (P @ e) + coupling
             hpp = float(P[5, 5])
-            negatives += int(hpp < 0)
             H += T.T @ P @ T - np.outer(hxp, hxp) / hpp
         H[3:6, 3:6] += 0.5 * (np.outer(n, b) + np.outer(b, n)) - (n @ b) * np.eye(3)
         rod_index[i] = negatives

@@ -63,9 +63,11 @@ from ..solution import Solution, SolverState
 from ..solve import NO_HISTORY, _apply, _column_units, _columns
 from . import jacobian as _jac
 from .jacobian import sensitivities, singularity_and_linearization
+from .stability import reduced_eigenvalues, segment_rod_index, stability_parameters
 
 __all__ = [
     "PAPER_LOAD_CASES",
+    "STABILITY_CHECKS",
     "STOP_REASONS",
     "LoadCase",
     "WavefrontOptions",
@@ -88,6 +90,7 @@ STOP_REASONS: tuple[str, ...] = (
     "joint_tilt",
     "strain_limit",
     "grid_limit",
+    "unstable",
 )
 NOT_VISITED = -1
 _CODE = {name: k for k, name in enumerate(STOP_REASONS)}
@@ -99,6 +102,10 @@ SOLVER_STATUSES: tuple[str, ...] = (
 )
 _STATUS = {name: k for k, name in enumerate(SOLVER_STATUSES)}
 _GRID_LIMIT, _OTHER = _CODE["grid_limit"], _STATUS["other"]
+_CLAMPED_JOINT = 1  # pcmkit.rod._kernels.CLAMPED (not imported here: it pulls in numba)
+
+#: How the wavefront checks stability (WavefrontOptions.stability).
+STABILITY_CHECKS: tuple[str, ...] = ("fast", "full", "off")
 
 #: Limits the wavefront can enforce (all by default).
 LIMITS: tuple[str, ...] = ("actuator_range", "joint_tilt", "strain_limit")
@@ -220,6 +227,22 @@ class WavefrontOptions:
         not), try seeds on 8 rays from it, every max(step, 0.02) m up to this distance, m;
         the wavefront starts from the first accepted one. Default 0: the centre only, as the
         paper. Each failed seed costs a cold solve (~0.5-1 s).
+    stability : str
+        How the wavefront checks that an equilibrium is elastically stable (stop reason
+        ``unstable``; docs/model.md section 2.6). ``"fast"`` (default): the seed by the full
+        check (``Solution.stability``), every other point against its stable parent: the
+        smallest eigenvalue of its reduced stiffness must stay positive and the determinant
+        sign of each rod's block of the Jacobian must stay the parent's (the index changes
+        only where one of them passes zero), at the cost of a 6 x 6 eigenvalue problem. It
+        misses a rod whose two bending planes buckle within one grid step (a double
+        conjugate point; docs/workspace.md gives a measured case). ``"full"``: the full
+        check at every point (the reference path, ~30 ms a point). ``"off"``: the paper's
+        rule, nothing stops at an unstable point (the eigenvalue is still stored).
+    max_bisections : int
+        Where the direct warm solve from the parent fails, the step is halved up to this
+        many times (sub-steps continued from the last converged one), so that a coarse grid
+        reaches what a fine one does (default 2: a 20 mm step down to 5 mm); 0: one solve
+        per point.
     """
 
     step: float
@@ -233,6 +256,8 @@ class WavefrontOptions:
     max_radius: float | None = None
     orientation: tuple[float, float, float, float] | None = None
     seed_search: float = 0.0
+    stability: str = "fast"
+    max_bisections: int = 2
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.step) and 0.0 < self.step <= 0.05):
@@ -253,10 +278,16 @@ class WavefrontOptions:
             if (isinstance(v, bool) or not isinstance(v, int | float | np.integer)
                     or not math.isfinite(v) or int(v) != v or v < 1):
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
-        v = self.stall_limit
-        if (isinstance(v, bool) or not isinstance(v, int | float | np.integer)
-                or not math.isfinite(v) or int(v) != v or v < 0):
-            raise ValueError(f"stall_limit must be an integer >= 0, got {v!r}")
+        for name, top in (("stall_limit", None), ("max_bisections", 10)):
+            v = getattr(self, name)
+            if (isinstance(v, bool) or not isinstance(v, int | float | np.integer)
+                    or not math.isfinite(v) or int(v) != v or v < 0
+                    or (top is not None and v > top)):
+                bound = f"in [0, {top}]" if top is not None else ">= 0"
+                raise ValueError(f"{name} must be an integer {bound}, got {v!r}")
+        if self.stability not in STABILITY_CHECKS:
+            raise ValueError(f"stability must be one of {', '.join(STABILITY_CHECKS)}, got "
+                             f"{self.stability!r}")
         if self.max_radius is not None and not (math.isfinite(self.max_radius)
                                                 and self.max_radius > 0):
             raise ValueError(f"max_radius must be positive, got {self.max_radius!r}")
@@ -301,6 +332,7 @@ class _Point:
     values: dict[str, Any] | None = None
     jacobians: int = 0  # fresh Jacobian evaluations (solver + singularity measures)
     solve_seconds: float = 0.0  # of ``seconds``: the IK solve (the rest: measures, checks)
+    solves: int = 0  # Newton solves (1: the direct step; more: bisected)
 
 
 def _input_bounds(robot) -> list[tuple[float, float]]:
@@ -352,14 +384,30 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions,
     try:
         if _REFERENCE_PATH or sol.kind != "inverse":
             sing = sensitivities(robot, sol).singularity
+            J = None
         else:
             sing, lin = singularity_and_linearization(robot, sol)
+            # the exact Jacobian just evaluated (the per-thread scratch of the measures)
+            J = _jac._scratch(robot, _jac._constants(robot)).J
+            k_min, _ = reduced_eigenvalues(J, robot._layout)
+            Phi = None if lin is None else lin.Phi  # the exact evaluation's segment maps
             if lin is not None and handover and _PREDICT:
                 st = sol.state
                 lin = _Handover(lin, *_tangent(robot, lin, sol), st.nodes, st.rotation,
                                 st.inputs)
     except (ValueError, np.linalg.LinAlgError):
         return "singular_condition", {}, None
+    rod_index = np.zeros(robot.n_rods, dtype=np.int8)
+    full = None
+    if parent is None or J is None or _full_check(robot, opts):
+        # a seed (or the reference path): the full check decides, the rods with the platform
+        # held included (a marginal or undetermined equilibrium is not accepted)
+        stab = sol.stability
+        full = bool(stab.stable)
+        k_min = float(stab.min_eigenvalue)
+        rod_index = np.asarray(stab.rod_index, dtype=np.int8)
+    elif opts.stability == "fast":
+        rod_index = segment_rod_index(robot, sol, _stability_parameters(robot), Phi)
     sv = sing.JT_singular_values
     if sv.shape != (3,):
         sv = np.full(3, np.nan)
@@ -378,6 +426,9 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions,
         "ik_det_sign": int(sing.ik_det_sign),
         "max_strain": _max_strain(robot, sol, opts.limits),
         "joint_tilt": sol.joint_tilt,
+        "stiffness_min_eigenvalue": k_min,
+        "rod_index": rod_index,
+        "_stable": full,
     }
     return _stop_reason(values, parent, opts, lambda: _limits_reason(
         robot, sol.inputs, sol.joint_tilt, lambda: sol.within_material_limits, opts.limits)), \
@@ -397,6 +448,14 @@ def _stop_reason(values: dict, parent: _Point | None, opts: WavefrontOptions,
         return "singular_condition"
     if pv is not None and sv_min < opts.jt_drop_ratio * pv["_sv_min"]:
         return "singular_jt"
+    # the second variation's index: the rods' own plus K_red's negative eigenvalues
+    if opts.stability != "off":
+        full = values.get("_stable")
+        if full is not None:
+            if not full:
+                return "unstable"
+        elif not values["stiffness_min_eigenvalue"] > 0.0 or np.any(values["rod_index"] != 0):
+            return "unstable"
     return limits_reason() or "reachable"
 
 
@@ -557,7 +616,8 @@ class _Compiled:
             lay.rod_length, lay.base_q, lay.n_steps, lay.prm, lay.Bm, lay.nz, lay.z_off,
             lay.joint, lay.reduced, lay.attach, lay.attach_R, lay.joint_axis, self.force,
             self.moment, lay.Ls, self.units, c.icol, c.u_fk, c.u_pose, c.n_principal,
-            lay.outer_radius, lay.section, self.stresses, self.jt_from_tangent)
+            lay.outer_radius, lay.section, self.stresses, self.jt_from_tangent,
+            _stability_parameters(robot), opts.stability == "fast")
         self.pm_scratch = (
             e((nr, nr + n)), e((nr, nr)), np.zeros(nr, dtype=np.int64), e((6, n + 6)),
             e((n, c.n_principal)), e((6, 6)), e((4, n)), e((3, 3)), self.Js, e((N, kp, 13)),
@@ -567,9 +627,11 @@ class _Compiled:
         self.codes = np.array([_CODE[r] for r in (
             "reachable", "not_converged", "singular_det", "singular_condition",
             "singular_jt", "actuator_range", "joint_tilt", "strain_limit", "grid_limit")]
-            + [_STATUS["converged"], _STATUS["continuation_failed"]], dtype=np.int64)
+            + [_STATUS["converged"], _STATUS["continuation_failed"], _CODE["unstable"]],
+            dtype=np.int64)
         assert len(self.codes) == W.N_CODES
-        self.checks = np.array([name in opts.limits for name in LIMITS], dtype=np.int64)
+        self.checks = np.array([name in opts.limits for name in LIMITS]
+                               + [opts.stability == "fast"], dtype=np.int64)
         bounds = np.array(_input_bounds(robot), dtype=float).reshape(n, 2)
         self.input_lo, self.input_hi = bounds[:, 0].copy(), bounds[:, 1].copy()
         self.tilt_limit = np.array([np.inf if rod.tilt_limit is None else rod.tilt_limit
@@ -610,7 +672,7 @@ class _Compiled:
         fixed = (float(z), float(h), float(r2), G, seen, _CLOCK, self.codes, self.checks,
                  float(opts.max_condition), float(opts.jt_drop_ratio), self.input_lo,
                  self.input_hi, self.tilt_limit, lay.strain_limit, lay.stress_limit,
-                 self.icol)
+                 self.icol, int(opts.max_bisections))
         rest = (self.ps_const, self.ps_scratch, self.ns_const, self.pm_const,
                 self.pm_scratch, *(out[k] for k in _ROW_FIELDS))
         while True:  # a Ctrl-C is handled between two calls
@@ -638,7 +700,8 @@ _ROW_FIELDS = (
     "i", "j", "stop_reason", "solver_status", "iterations", "parent_di", "parent_dj",
     "seconds", "solve_seconds", "jacobians", "inputs", "quaternion", "parasitic_angle", "tilt",
     "JT_singular_values", "JT_condition_number", "ik_condition_number",
-    "ik_min_singular_value", "fk_condition_number", "ik_det_sign", "max_strain", "joint_tilt")
+    "ik_min_singular_value", "fk_condition_number", "ik_det_sign", "max_strain", "joint_tilt",
+    "stiffness_min_eigenvalue", "rod_index", "solves")
 # the clock of the compiled plane's per-point times (time.perf_counter's on Linux)
 _CLOCK = getattr(time, "CLOCK_MONOTONIC", None)
 # hand-over slots at the start of a compiled plane (doubled when the front needs more)
@@ -700,6 +763,56 @@ def _cold_solve(robot, position: Sequence[float], load: LoadCase, orientation):
             if sol.converged:
                 return sol
     return robot.inverse(position, force=force, moment=moment, **kw)
+
+
+def _bisected(robot, direct, parent, h: _Handover, d: NDArray, origin: tuple, target: tuple,
+              max_bisections: int, warm_kw: dict) -> tuple[Any, int, int, int]:
+    """A warm step by ``d`` from ``parent`` (at ``origin``) whose direct solve failed, in
+    halves (as ``pcmkit.rod._wavefront._bisected_solve``, the same arithmetic): from the
+    last converged sub-step a fraction of ``d`` further, started along the parent's
+    tangent, the fraction halved after a failure down to 2^-max_bisections; the last
+    sub-step lands exactly on ``target``. Returns the last solution and the iterations,
+    fresh Jacobians and solves before it (the failed ``direct`` one's included)."""
+    t, frac, smallest = 0.0, 0.5, 0.5 ** max_bisections
+    base = parent
+    iterations = jacobians = solves = 0
+    sol = direct
+    while frac >= smallest:
+        tn = t + frac
+        start = _predicted(robot, base, h, d * frac)
+        position = (list(target) if tn >= 1.0
+                    else [origin[0] + tn * d[0], origin[1] + tn * d[1]]) + [origin[2]]
+        if sol is not None:
+            iterations += int(sol.iterations)
+            jacobians += int(sol.jacobian_evaluations)
+            solves += 1
+        sol = robot.inverse(position, guess=start, **warm_kw)
+        if sol.converged:
+            if tn >= 1.0:
+                break
+            t, base = tn, sol
+        else:
+            frac *= 0.5
+    return sol, iterations, jacobians, solves
+
+
+def _full_check(robot, opts: WavefrontOptions) -> bool:
+    """Whether every point gets the full stability check: asked for, or a rod has a
+    clamped tip with a free base twist (the segment-grid check does not handle it)."""
+    lay = robot._layout
+    return opts.stability == "full" or (
+        opts.stability == "fast" and bool(np.any(lay.reduced.astype(bool)
+                                                 & (lay.joint == _CLAMPED_JOINT))))
+
+
+def _stability_parameters(robot) -> NDArray[np.float64]:
+    """The rods' kernel parameters for the stability check (read-only; memoised)."""
+    prm = robot.__dict__.get("_workspace_stability_prm")
+    if prm is None:
+        prm = np.array([stability_parameters(p) for p in robot._layout.prm])
+        prm.setflags(write=False)
+        robot.__dict__["_workspace_stability_prm"] = prm
+    return prm
 
 
 def _seed_candidates(opts: WavefrontOptions) -> list[tuple[int, int]]:
@@ -769,7 +882,8 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
     inverse = robot.inverse
     clock = time.perf_counter
     compiled = (_Compiled(robot, load, opts) if _COMPILED and _PREDICT and not _REFERENCE_PATH
-                and robot.backend == "numba" and _CLOCK is not None else None)
+                and robot.backend == "numba" and _CLOCK is not None
+                and not _full_check(robot, opts) else None)
     r2 = radius * radius * (1 + 1e-12)
 
     def visit(i: int, j: int, parent: _Point | None, guess, handover=None) -> bool:
@@ -781,21 +895,28 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
             seen[(i, j)] = pt
             return False
         t0 = clock()
+        iterations = jacobians = solves = 0
         if guess is None:
             sol = _cold_solve(robot, [x, y, z], load, orientation)
         else:
+            base = guess
             if handover is not None:
-                guess = _predicted(robot, guess, handover,
-                                   np.array([(i - parent.i) * h, (j - parent.j) * h, 0.0]))
+                d = np.array([(i - parent.i) * h, (j - parent.j) * h, 0.0])
+                guess = _predicted(robot, base, handover, d)
             sol = inverse([x, y, z], guess=guess, **warm_kw)
+            if not sol.converged and handover is not None and opts.max_bisections > 0:
+                sol, iterations, jacobians, solves = _bisected(
+                    robot, sol, base, handover, d, (parent.i * h, parent.j * h, z), (x, y),
+                    opts.max_bisections, warm_kw)
         t1 = clock()
         reason, values, lin = _assess(robot, sol, parent, opts, handover=True)
         handover = None
         if isinstance(lin, _Handover):
             handover, lin = lin, lin.lin
-        pt = _Point(i, j, _CODE[reason], _STATUS.get(sol.status, _OTHER), int(sol.iterations),
-                    offset, clock() - t0, values or None,
-                    int(sol.jacobian_evaluations) + (1 if values else 0), t1 - t0)
+        pt = _Point(i, j, _CODE[reason], _STATUS.get(sol.status, _OTHER),
+                    iterations + int(sol.iterations), offset, clock() - t0, values or None,
+                    jacobians + int(sol.jacobian_evaluations) + (1 if values else 0), t1 - t0,
+                    solves + 1)
         if reason == "reachable":
             front[(i, j)] = (_with_linearization(sol, lin), handover)
             queue.append((i, j))
@@ -847,9 +968,10 @@ def _pack(robot, points: Sequence[_Point]) -> dict[str, NDArray]:
         "seconds": np.array([p.seconds for p in points], dtype=float),
         "jacobians": np.array([p.jacobians for p in points], dtype=np.int16),
         "solve_seconds": np.array([p.solve_seconds for p in points], dtype=float),
+        "solves": np.array([p.solves for p in points], dtype=np.int16),
     }
     for name, shape in _value_shapes(m, nrod).items():
-        dtype = np.int8 if name == "ik_det_sign" else float
+        dtype = np.int8 if name in _SIGNS else float
         fill = 0 if dtype is np.int8 else np.nan
         arr = np.full((n, *shape), fill, dtype=dtype)
         for k, p in enumerate(points):
@@ -864,8 +986,13 @@ def _value_shapes(m: int, nrod: int) -> dict[str, tuple[int, ...]]:
         "inputs": (m,), "quaternion": (4,), "parasitic_angle": (), "tilt": (),
         "JT_singular_values": (3,), "JT_condition_number": (), "ik_condition_number": (),
         "ik_min_singular_value": (), "fk_condition_number": (), "ik_det_sign": (),
-        "max_strain": (nrod,), "joint_tilt": (nrod,),
+        "max_strain": (nrod,), "joint_tilt": (nrod,), "stiffness_min_eigenvalue": (),
+        "rod_index": (nrod,),
     }
+
+
+# the integer values; the others are floats
+_SIGNS = frozenset({"ik_det_sign", "rod_index"})
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1019,6 +1146,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
               max_iterations: int = 12, max_jacobians: int = 8, stall_limit: int = 2,
               max_radius: float | None = None,
               orientation: ArrayLike | None = None, seed_search: float = 0.0,
+              stability: str = "fast", max_bisections: int = 2,
               jobs: int | None = 1,
               store: str | os.PathLike | None = None, fresh: bool = False,
               progress: Callable[[int, int], None] | None = None,
@@ -1041,7 +1169,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         Parasitic-angle limit, rad (flag only).
     limits, max_condition, jt_drop_ratio, max_iterations, max_jacobians, stall_limit, \
     max_radius, \
-    orientation, seed_search
+    orientation, seed_search, stability, max_bisections
         See :class:`WavefrontOptions`.
     jobs : int or None
         Worker processes (None: all cores; 1: in this process).
@@ -1079,7 +1207,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         max_radius=None if max_radius is None else float(max_radius),
         orientation=None if orientation is None else tuple(float(v) for v in
                                                            np.asarray(orientation).ravel()),
-        seed_search=float(seed_search),
+        seed_search=float(seed_search), stability=stability, max_bisections=max_bisections,
     )
     _orientation(robot, opts)
     zs = np.asarray(z, dtype=float).reshape(-1)
@@ -1280,10 +1408,14 @@ _UNITS = {
     "ik_min_singular_value": ("1", "smallest singular value of the scaled IK solver Jacobian"),
     "fk_condition_number": ("1", "condition number of the scaled FK solver Jacobian"),
     "ik_det_sign": ("1", "sign of the determinant of the IK solver Jacobian (0: none)"),
+    "rod_index": ("1", "unstable variations of each rod with the platform held (on the "
+                  "solver's segments; 0 where not checked)"),
     "max_strain": ("1", "largest outer-fibre bending strain along each rod"),
     "joint_tilt": ("rad", "angle between each rod's tip tangent and its platform joint axis"),
     "quaternion": ("1", "platform orientation, unit quaternion, scalar first"),
     "inputs": ("design units (m; rad for rotary arms)", "actuator inputs"),
+    "stiffness_min_eigenvalue": ("N/m", "smallest eigenvalue of the reduced stiffness "
+                                 "(rotations times the length scale)"),
 }
 
 
@@ -1306,10 +1438,11 @@ def _assemble(robot, zs: NDArray, cases: Sequence[LoadCase], opts: WavefrontOpti
     reason = np.full(grid, NOT_VISITED, dtype=np.int8)
     status = np.full(grid, -1, dtype=np.int8)
     iters = np.full(grid, -1, dtype=np.int16)
+    solves = np.zeros(grid, dtype=np.int16)
     pdi = np.zeros(grid, dtype=np.int8)
     pdj = np.zeros(grid, dtype=np.int8)
-    values = {name: np.full(grid + shape, 0 if name == "ik_det_sign" else np.nan,
-                            dtype=np.int8 if name == "ik_det_sign" else float)
+    values = {name: np.full(grid + shape, 0 if name in _SIGNS else np.nan,
+                            dtype=np.int8 if name in _SIGNS else float)
               for name, shape in shapes.items()}
     for c, row in enumerate(planes):
         for k, p in enumerate(row):
@@ -1317,6 +1450,7 @@ def _assemble(robot, zs: NDArray, cases: Sequence[LoadCase], opts: WavefrontOpti
             reason[c, k, jj, ii] = p["stop_reason"]
             status[c, k, jj, ii] = p["solver_status"]
             iters[c, k, jj, ii] = p["iterations"]
+            solves[c, k, jj, ii] = p["solves"]
             pdi[c, k, jj, ii] = p["parent_di"]
             pdj[c, k, jj, ii] = p["parent_dj"]
             ok = p["stop_reason"] == _CODE["reachable"]
@@ -1329,7 +1463,7 @@ def _assemble(robot, zs: NDArray, cases: Sequence[LoadCase], opts: WavefrontOpti
     dims = ("load_case", "z", "y", "x")
     extra = {"inputs": ("input",), "quaternion": ("quaternion_component",),
              "JT_singular_values": ("singular_value",), "max_strain": ("rod",),
-             "joint_tilt": ("rod",)}
+             "joint_tilt": ("rod",), "rod_index": ("rod",)}
     flag = {"flag_values": np.arange(-1, len(STOP_REASONS), dtype=np.int8),
             "flag_meanings": " ".join(("not_visited",) + STOP_REASONS)}
     sflag = {"flag_values": np.arange(-1, len(SOLVER_STATUSES), dtype=np.int8),
@@ -1341,6 +1475,8 @@ def _assemble(robot, zs: NDArray, cases: Sequence[LoadCase], opts: WavefrontOpti
         "stop_reason": (dims, reason, {"long_name": "why the wavefront stopped here", **flag}),
         "solver_status": (dims, status, {"long_name": "IK solver status", **sflag}),
         "iterations": (dims, iters, {"long_name": "Newton iterations (-1: not solved)"}),
+        "solves": (dims, solves, {"long_name": "Newton solves (1: the direct step from the "
+                                  "parent, more: bisected; 0: not solved)"}),
         "parent_dx": (dims, pdi, {"long_name": "x offset of the parent point, grid steps"}),
         "parent_dy": (dims, pdj, {"long_name": "y offset of the parent point, grid steps"}),
     }
@@ -1389,6 +1525,8 @@ def _assemble(robot, zs: NDArray, cases: Sequence[LoadCase], opts: WavefrontOpti
         "max_radius": (opts.max_radius if opts.max_radius is not None
                        else _default_radius(robot)),
         "seed_search": opts.seed_search,
+        "stability": opts.stability,
+        "max_bisections": opts.max_bisections,
         "stop_reasons": " ".join(STOP_REASONS),
     }
     if opts.orientation is not None or robot.design.principal == "pose":

@@ -56,6 +56,9 @@ MAX_JACOBIANS = Range("--max-jacobians", 1, 1000, integer=True)
 STALL_LIMIT = Range("--stall-limit", 0, 1000, integer=True)
 MAX_RADIUS = Range("--max-radius", 0.0, 10.0, "m", lower_open=True)
 SEED_SEARCH = Range("--seed-search", 0.0, 1.0, "m")
+MAX_BISECTIONS = Range("--max-bisections", 0, 10, integer=True)
+#: pcmkit.analysis.workspace.STABILITY_CHECKS (not imported here: it pulls in numba)
+STABILITY_CHECKS = ("fast", "full", "off")
 JOBS = Range("--jobs", 1, 1024, integer=True)
 
 
@@ -175,6 +178,15 @@ def add_parsers(subparsers: Any) -> None:
     p.add_argument("--seed-search", type=SEED_SEARCH, default=0.0, metavar="R",
                    help="if a plane's centre is not reachable, look for a seed up to R m "
                         f"away (default 0: the centre only, as the paper; {SEED_SEARCH.text})")
+    p.add_argument("--stability", choices=STABILITY_CHECKS, default="fast",
+                   help="stop at elastically unstable equilibria: fast (default: the "
+                        "reduced stiffness and each rod's Jacobian block against the "
+                        "parent), full (the full check at every point, ~30 ms each), off "
+                        "(the paper's rule)")
+    p.add_argument("--max-bisections", type=MAX_BISECTIONS, default=2,
+                   help="halve a failed step from the parent up to this many times (2: a "
+                        f"20 mm step down to 5 mm; 0: one solve per point; "
+                        f"{MAX_BISECTIONS.text})")
     p.add_argument("--orientation", metavar="q0,q1,q2,q3",
                    help='fixed platform orientation for "pose" designs (default: home)')
     p.add_argument("--jobs", type=JOBS, default=None,
@@ -299,7 +311,8 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     if isinstance(zspec, tuple):
         dz = zspec[1] or args.step
         opts = call_api(options, ws.WavefrontOptions, step=args.step, limits=limits,
-                        seed_search=args.seed_search,
+                        seed_search=args.seed_search, stability=args.stability,
+                        max_bisections=args.max_bisections,
                         max_iterations=args.max_iterations, max_jacobians=args.max_jacobians,
                         stall_limit=args.stall_limit, max_condition=args.max_condition,
                         orientation=None if orientation is None else tuple(orientation))
@@ -334,7 +347,9 @@ def cmd_workspace(args: argparse.Namespace) -> int:
                       limits=limits, max_condition=args.max_condition,
                       max_iterations=args.max_iterations, max_jacobians=args.max_jacobians,
                       stall_limit=args.stall_limit, max_radius=args.max_radius,
-                      orientation=orientation, seed_search=args.seed_search, jobs=args.jobs,
+                      orientation=orientation, seed_search=args.seed_search,
+                      stability=args.stability, max_bisections=args.max_bisections,
+                      jobs=args.jobs,
                       store=store, fresh=args.fresh, progress=update)
     except KeyboardInterrupt:
         print(f"{_PROG}: interrupted: the finished planes are in {store}; run the same "

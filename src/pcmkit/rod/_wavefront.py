@@ -39,8 +39,8 @@ PM_BAD_LENGTH = 4       # a rod length is not positive
 
 # point_measures' scalar outputs
 (SC_PARASITIC, SC_TILT, SC_FK_SIGN, SC_IK_SIGN, SC_FK_MIN, SC_FK_COND, SC_IK_MIN, SC_IK_COND,
- SC_JT_COND) = range(9)
-N_SCALARS = 9
+ SC_JT_COND, SC_K_MIN) = range(10)
+N_SCALARS = 10
 
 
 @njit(**_JIT)
@@ -103,14 +103,217 @@ def _nanmax_rows(X, out):
 
 
 @njit(**_JIT)
+def reduced_eigenvalues(J, nz, z_off, Ls, w):
+    """Eigenvalues (ascending, into ``w``) of the reduced stiffness K_red = D - C A^-1 B of
+    the exact Jacobian J, in scaled coordinates (rotations times Ls, N/m), as
+    ``pcmkit.analysis.stability.reduced_eigenvalues``.
+
+    The rods' block A is block diagonal (a rod's tip rows depend on its own unknowns and
+    the platform pose only), so each rod's block is factorised on its own. Returns False
+    (w NaN) if one is singular.
+    """
+    Nz = J.shape[0] - 6
+    Kr = np.empty((6, 6))
+    for a in range(6):
+        for b in range(6):
+            Kr[a, b] = J[Nz + a, Nz + b]
+    for i in range(nz.shape[0]):
+        m = nz[i]
+        o = z_off[i]
+        Ai = np.empty((m, m))
+        for a in range(m):
+            for b in range(m):
+                Ai[a, b] = J[o + a, o + b]
+        piv = np.empty(m, dtype=np.int64)
+        if not K.lu_factor(Ai, piv):
+            w[:] = np.nan
+            return False
+        col = np.empty(m)
+        x = np.empty(m)
+        for b in range(6):
+            for a in range(m):
+                col[a] = J[o + a, Nz + b]
+            K.lu_solve(Ai, piv, col, x)
+            for a in range(6):
+                acc = 0.0
+                for c in range(m):
+                    acc += J[Nz + a, o + c] * x[c]
+                Kr[a, b] -= acc
+    # the balance's moment rows are divided by Ls; rotations scaled by Ls
+    Ks = np.empty((6, 6))
+    for a in range(6):
+        for b in range(6):
+            ua = Ls if a >= 3 else 1.0
+            ub = Ls if b >= 3 else 1.0
+            Ks[a, b] = 0.5 * (Kr[a, b] * ua + Kr[b, a] * ub) / (ua * ub)
+    if not np.all(np.isfinite(Ks)):
+        w[:] = np.nan
+        return False
+    w[:] = np.linalg.eigvalsh(Ks)
+    return True
+
+
+@njit(**_JIT)
+def _rotation_of(y, R):
+    """R from the state's quaternion (normalised)."""
+    w, x, yy, z = y[3], y[4], y[5], y[6]
+    n = np.sqrt(w * w + x * x + yy * yy + z * z)
+    w, x, yy, z = w / n, x / n, yy / n, z / n
+    R[0, 0] = 1 - 2 * (yy * yy + z * z)
+    R[0, 1] = 2 * (x * yy - w * z)
+    R[0, 2] = 2 * (x * z + w * yy)
+    R[1, 0] = 2 * (x * yy + w * z)
+    R[1, 1] = 1 - 2 * (x * x + z * z)
+    R[1, 2] = 2 * (yy * z - w * x)
+    R[2, 0] = 2 * (x * z - w * yy)
+    R[2, 1] = 2 * (yy * z + w * x)
+    R[2, 2] = 1 - 2 * (x * x + yy * yy)
+
+
+@njit(**_JIT)
+def segment_stiffness(Phi, y_a, y_b, S):
+    """The 12 x 12 symmetric stiffness of a segment in its two end poses from its transition
+    matrix, into S; as ``pcmkit.rod.stability.stiffness_from_transition`` (same formulas).
+    Returns False if the segment's d(end pose)/d(start wrench) is singular."""
+    Ai = np.empty((6, 6))
+    if not K._small_inverse(Phi[0:6, 6:12], Ai):
+        return False
+    Ra = np.empty((3, 3))
+    Rb = np.empty((3, 3))
+    _rotation_of(y_a, Ra)
+    _rotation_of(y_b, Rb)
+    # contiguous blocks: numba's matrix product takes those only without a warning
+    Fqq = np.ascontiguousarray(Phi[0:6, 0:6])
+    Fwq = np.ascontiguousarray(Phi[6:12, 0:6])
+    Fww = np.ascontiguousarray(Phi[6:12, 6:12])
+    AiFqq = Ai @ Fqq
+    raw = np.empty((12, 12))
+    raw[0:6, 0:6] = AiFqq
+    raw[0:6, 6:12] = -Ai
+    raw[6:12, 0:6] = Fwq - Fww @ AiFqq
+    raw[6:12, 6:12] = Fww @ Ai
+    # the rotation rows in the body frames (L_w = diag(I, R^T) at each end)
+    for blk, R in ((0, Ra), (6, Rb)):
+        for c in range(12):
+            v0, v1, v2 = raw[blk + 3, c], raw[blk + 4, c], raw[blk + 5, c]
+            raw[blk + 3, c] = R[0, 0] * v0 + R[1, 0] * v1 + R[2, 0] * v2
+            raw[blk + 4, c] = R[0, 1] * v0 + R[1, 1] * v1 + R[2, 1] * v2
+            raw[blk + 5, c] = R[0, 2] * v0 + R[1, 2] * v1 + R[2, 2] * v2
+    # the chart terms -1/2 hat(R^T m) at a, +1/2 hat(R^T m) at b
+    for blk, R, y, sg in ((3, Ra, y_a, -0.5), (9, Rb, y_b, 0.5)):
+        m0 = R[0, 0] * y[10] + R[1, 0] * y[11] + R[2, 0] * y[12]
+        m1 = R[0, 1] * y[10] + R[1, 1] * y[11] + R[2, 1] * y[12]
+        m2 = R[0, 2] * y[10] + R[1, 2] * y[11] + R[2, 2] * y[12]
+        raw[blk, blk + 1] += sg * -m2
+        raw[blk, blk + 2] += sg * m1
+        raw[blk + 1, blk] += sg * m2
+        raw[blk + 1, blk + 2] += sg * -m0
+        raw[blk + 2, blk] += sg * -m1
+        raw[blk + 2, blk + 1] += sg * m0
+    for a in range(12):
+        for b in range(12):
+            S[a, b] = 0.5 * (raw[a, b] + raw[b, a])
+    return True
+
+
+@njit(**_JIT)
+def _negatives(M):
+    """Negative eigenvalues of the symmetric matrix M."""
+    w = np.linalg.eigvalsh(M)
+    c = 0
+    for v in w:
+        if v < 0.0:
+            c += 1
+    return c
+
+
+@njit(**_JIT)
+def with_section_compliance(Phi, y_a, y_b, length, sprm, out):
+    """A Kirchhoff segment's transition matrix with its section's shear and extension
+    compliance added to d(end position)/d(start force): length/2 (R_a C R_a^T + R_b C R_b^T),
+    C = diag(sprm[3:6]) (first order in the compliance; the inextensible map has no axial
+    term, so its segment stiffness would not be finite); as
+    ``pcmkit.analysis.stability._with_section_compliance``."""
+    out[:, :] = Phi
+    Ra = np.empty((3, 3))
+    Rb = np.empty((3, 3))
+    _rotation_of(y_a, Ra)
+    _rotation_of(y_b, Rb)
+    for a in range(3):
+        for b in range(3):
+            acc = 0.0
+            for c in range(3):
+                acc += sprm[3 + c] * (Ra[a, c] * Ra[b, c] + Rb[a, c] * Rb[b, c])
+            out[a, 6 + b] += 0.5 * length * acc
+
+
+@njit(**_JIT)
+def rod_indices(nodes, tips, Phi_all, seg, prm, sprm, joint, out):
+    """Unstable variations of every rod with the platform held (into ``out``; -1 where a
+    segment's stiffness is singular), on the solver's segment grid: each segment's
+    stiffness from the transition matrix of the exact evaluation ``Phi_all`` (N, S, 12, 13)
+    (Kirchhoff rods with their section's compliance, :func:`with_section_compliance`), the
+    interior nodes eliminated from the base (block LDL^T, Sylvester's count), then the tip
+    joint's free directions; as ``pcmkit.analysis.stability.segment_rod_index`` (NumPy).
+    A clamped base with a free twist is not handled here (the caller checks)."""
+    N = nodes.shape[0]
+    S = nodes.shape[1]
+    Phi = np.empty((12, 13))
+    St = np.empty((12, 12))
+    P = np.empty((6, 6))
+    piv = np.empty((6, 6))
+    pinv = np.empty((6, 6))
+    for i in range(N):
+        neg = 0
+        ok = True
+        for k in range(S):
+            end = tips[i] if k == S - 1 else nodes[i, k + 1]
+            if prm[i, 9] < 0.5:
+                with_section_compliance(Phi_all[i, k], nodes[i, k], end, seg[i], sprm[i], Phi)
+            else:
+                Phi[:, :] = Phi_all[i, k]
+            if not segment_stiffness(Phi, nodes[i, k], end, St):
+                ok = False
+                break
+            if k == 0:
+                P[:, :] = St[6:12, 6:12]
+                continue
+            for a in range(6):
+                for b in range(6):
+                    piv[a, b] = P[a, b] + St[a, b]
+            neg += _negatives(piv)
+            if not K._small_inverse(piv, pinv):
+                ok = False
+                break
+            Sba = np.ascontiguousarray(St[6:12, 0:6])
+            Sab = np.ascontiguousarray(St[0:6, 6:12])
+            P[:, :] = St[6:12, 6:12] - Sba @ (pinv @ Sab)
+        if not ok:
+            out[i] = -1
+            continue
+        for a in range(6):
+            for b in range(a + 1, 6):
+                v = 0.5 * (P[a, b] + P[b, a])
+                P[a, b] = v
+                P[b, a] = v
+        if joint[i] == K.SPHERICAL:
+            neg += _negatives(P[3:6, 3:6].copy())
+        elif joint[i] != K.CLAMPED:
+            if P[5, 5] < 0.0:
+                neg += 1
+        out[i] = neg
+
+
+@njit(**_JIT)
 def point_measures(
     nodes, p_plat, R_plat, inputs, tips,
     kind, rod_input, origin, direction, normal, arm, rod_length, base_q, nsteps, prm, Bm, nz,
     z_off, joint, reduced, attach, attach_R, joint_axis, force, moment, Ls,
     units, icol, u_fk, u_pose, k_principal, outer_radius, section, stresses, jt_from_tangent,
+    sprm, check_stability,
     R_out, q, joint_tilt, Phi, Ai, piv_ik, T, svT, max_strain, max_stress, dpos, dlength,
-    J, LU_fk, piv_fk, P, Tinv, Kst, dq, dpar, Js, Y, strain, curvature, stress, res, defects,
-    tips2, work, ds, rhs, scalars,
+    rod_index, J, LU_fk, piv_fk, P, Tinv, Kst, dq, dpar, Js, Y, strain, curvature, stress, res,
+    defects, tips2, work, ds, rhs, scalars,
 ):
     """Everything the wavefront keeps of a converged IK point, in one call.
 
@@ -127,7 +330,9 @@ def point_measures(
     sign), and the largest strain (and, if ``stresses``, stress) of every rod from the rod
     states. Returns a PM_* status; the scalars are written in the SC_* order. Arguments:
     the state and the rod tips, the layout and constants, the outputs kept by the caller
-    (R_out ... dlength), then scratch (J ... scalars; the scalars are read after the call).
+    (R_out ... rod_index; rod_index: each rod's unstable variations with the platform
+    held, from :func:`rod_indices` with ``sprm``), then scratch
+    (J ... scalars; the scalars are read after the call).
     """
     N = nodes.shape[0]
     S = nodes.shape[1]
@@ -151,6 +356,13 @@ def point_measures(
     if not ok:
         return PM_BAD_LENGTH
     seg = length / S
+    # stability: the reduced stiffness's smallest eigenvalue (NaN where a rod's block is
+    # singular) and the rods' own index
+    kw = np.empty(6)
+    reduced_eigenvalues(J, nz, z_off, Ls, kw)
+    scalars[SC_K_MIN] = kw[0]
+    if check_stability:
+        rod_indices(nodes, tips2, Phi, seg, prm, sprm, joint, rod_index)
     for a in range(nr):
         for b in range(nr + n):
             Js[a, b] = J[a, b] * units[b]
@@ -242,6 +454,15 @@ def monotonic(clock_id):
 
 
 @njit(**_JIT)
+def _all_zero(a):
+    """True if every entry of a is 0."""
+    for k in range(a.shape[0]):
+        if a[k] != 0:
+            return False
+    return True
+
+
+@njit(**_JIT)
 def _nanmin_row(a):
     """min of a 1-D array ignoring NaN (NaN if all are NaN)."""
     m = np.nan
@@ -255,8 +476,8 @@ def _nanmin_row(a):
 # order of the ``codes`` argument)
 (C_REACHABLE, C_NOT_CONVERGED, C_SINGULAR_DET, C_SINGULAR_CONDITION, C_SINGULAR_JT,
  C_ACTUATOR_RANGE, C_JOINT_TILT, C_STRAIN_LIMIT, C_GRID_LIMIT, C_ST_CONVERGED,
- C_ST_CONTINUATION_FAILED) = range(11)
-N_CODES = 11
+ C_ST_CONTINUATION_FAILED, C_UNSTABLE) = range(12)
+N_CODES = 12
 
 # plane_wavefront's return value
 PW_DONE = 0        # the wavefront is exhausted
@@ -268,14 +489,60 @@ CTR_HEAD, CTR_TAIL, CTR_COUNT, CTR_NFREE, CTR_NEXT = range(5)
 
 
 @njit(**_JIT)
+def _bisected_solve(px, py, z, d, max_bisections, b_nodes, b_R, b_inputs, T, Phi_p, dpos,
+                    dlength, ps_const, ps_scratch, ns_const, nodes, R, inputs, position, Phi,
+                    LU, piv, valid, info, tips, x, y, iterations, njev):
+    """A step from the parent (at px, py, z; its state in b_*) by ``d`` whose direct solve
+    failed, in halves: from the last converged sub-step a fraction ``frac`` of ``d`` further
+    (started along the parent's tangent), ``frac`` halved after a failure, down to
+    2^-max_bisections; the last sub-step lands exactly on (x, y, z). Every sub-solve is
+    the warm solve of a grid point. On return ``info[0]`` is the status of the last solve
+    (converged: the state in nodes, R, inputs is the point's); returns the iterations and
+    fresh Jacobians summed over all solves (the direct one's given) and the number of
+    solves. The same arithmetic as ``pcmkit.analysis.workspace._bisected`` (reference path).
+    """
+    t = 0.0
+    frac = 0.5
+    smallest = 0.5 ** max_bisections
+    solves = 1
+    dd = np.empty(3)
+    while frac >= smallest:
+        tn = t + frac
+        for a in range(3):
+            dd[a] = d[a] * frac
+        predict_start(b_nodes, b_R, b_inputs, T, dd, Phi_p, dpos, dlength, *ps_const, nodes,
+                      R, inputs, *ps_scratch)
+        if tn >= 1.0:
+            position[0], position[1] = x, y
+        else:
+            position[0], position[1] = px + tn * d[0], py + tn * d[1]
+        position[2] = z
+        valid[0] = 0
+        K.newton_solve(nodes, position, R, inputs, *ns_const, Phi, LU, piv, valid, info, tips)
+        iterations += int(info[1])
+        njev += int(info[2])
+        solves += 1
+        if int(info[0]) == K.ST_CONVERGED:
+            if tn >= 1.0:
+                break
+            t = tn
+            b_nodes[:, :, :] = nodes
+            b_R[:, :] = R
+            b_inputs[:] = inputs
+        else:
+            frac *= 0.5
+    return iterations, njev, solves
+
+
+@njit(**_JIT)
 def plane_wavefront(
     z, h, r2, G, seen, clock_id, codes, checks, max_condition, jt_drop_ratio, input_lo,
-    input_hi, tilt_limit, strain_limit, stress_limit, icol,
+    input_hi, tilt_limit, strain_limit, stress_limit, icol, max_bisections,
     h_nodes, h_R, h_inputs, h_T, h_dpos, h_dlength, h_Phi, free, slot, queue, ctr, budget,
     ps_const, ps_scratch, ns_const, pm_const, pm_scratch,
     o_i, o_j, o_reason, o_status, o_iterations, o_pdi, o_pdj, o_seconds, o_solve, o_jacobians,
     o_inputs, o_q, o_parasitic, o_tilt, o_sv, o_jt_cond, o_ik_cond, o_ik_min, o_fk_cond,
-    o_sign, o_strain, o_joint_tilt,
+    o_sign, o_strain, o_joint_tilt, o_k_min, o_rod_index, o_solves,
 ):
     """The wavefront of one plane after its seed, in compiled code; resumable.
 
@@ -297,16 +564,20 @@ def plane_wavefront(
     z, h : the plane height and grid step; r2 : the squared radius (points beyond: the grid
     limit); G : ``seen`` is (2G+1, 2G+1), the visiting row of grid point (i, j) at
     [i + G, j + G] (-1: not seen); clock_id : for clock_gettime; codes : (N_CODES,) stop
-    reason and solver status codes (C_* order); checks : (3,) actuator range, joint tilt,
-    material limits checked (0/1); input_lo/hi, tilt_limit (inf: none), strain_limit,
-    stress_limit (NaN: none): the limits; icol: the IK columns. h_nodes ... h_Phi: the
+    reason and solver status codes (C_* order); checks : (4,) actuator range, joint tilt,
+    material limits, stability checked (0/1); input_lo/hi, tilt_limit (inf: none),
+    strain_limit, stress_limit (NaN: none): the limits; icol: the IK columns;
+    max_bisections: where the direct step from the parent fails, the step is halved up to
+    this many times (:func:`_bisected_solve`). h_nodes ... h_Phi: the
     hand-over slots (state, tangent, base frame derivatives, segment maps); free: the stack
     of free slots; slot: the slot of each accepted row; queue: the rows of the accepted
     points in order; ctr: (5,) head and tail of the queue, rows written, free slots, the
     next neighbour of the queue's head (CTR_*). At the first call: the seed in row 0 of the
     outputs and in a slot, queue [0], ctr [0, 1, 1, free slots, 0], seen of the seed 0.
     ps/ns/pm_const, ps/pm_scratch: the constant and scratch arguments of the three steps
-    (as ``_Compiled`` builds them). o_*: the per-point outputs, filled by the caller with
+    (as ``_Compiled`` builds them). o_*: the per-point outputs (o_k_min: the reduced
+    stiffness's smallest eigenvalue, N/m; o_solves: the Newton solves the point took, 1 for
+    the direct step), filled by the caller with
     their "no value" (NaN, 0, -1 for the status); the value rows are written only where
     the reference path stores values.
     """
@@ -332,6 +603,10 @@ def plane_wavefront(
     svT = np.empty(nsv)
     max_stress = np.full(N, np.nan)
     Jsub = np.empty((nr, nc))
+    # the base of a bisected step (the last converged sub-step)
+    b_nodes = np.empty(h_nodes.shape[1:])
+    b_R = np.empty((3, 3))
+    b_inputs = np.empty(n)
     Js = pm_scratch[8]
     scalars = pm_scratch[-1]
     di = (1, 0, -1, 0)
@@ -380,10 +655,20 @@ def plane_wavefront(
             valid[0] = 0
             K.newton_solve(nodes, position, R, inputs, *ns_const, Phi, LU, piv, valid, info,
                            tips)
+            iterations, njev, solves = int(info[1]), int(info[2]), 1
+            if int(info[0]) != K.ST_CONVERGED and max_bisections > 0:
+                b_nodes[:, :, :] = h_nodes[ps]
+                b_R[:, :] = h_R[ps]
+                b_inputs[:] = h_inputs[ps]
+                iterations, njev, solves = _bisected_solve(
+                    pi * h, pj * h, z, d, max_bisections, b_nodes, b_R, b_inputs, h_T[ps],
+                    h_Phi[ps], h_dpos[ps], h_dlength[ps], ps_const, ps_scratch, ns_const,
+                    nodes, R, inputs, position, Phi, LU, piv, valid, info, tips, x, y,
+                    iterations, njev)
             o_solve[row] = _monotonic(clock_id) - t0
-            o_iterations[row] = int(info[1])
-            njev = int(info[2])
+            o_iterations[row] = iterations
             o_jacobians[row] = njev
+            o_solves[row] = solves
             if int(info[0]) != K.ST_CONVERGED:
                 # as robot.inverse reports it: the warm solve failed, no continuation
                 o_reason[row] = codes[C_NOT_CONVERGED]
@@ -396,7 +681,8 @@ def plane_wavefront(
             max_strain = o_strain[row]
             st = point_measures(nodes, position, R, inputs, tips, *pm_const, R_out, q, jt,
                                 h_Phi[s], Ai, piv_ik, h_T[s], svT, max_strain,
-                                max_stress, h_dpos[s], h_dlength[s], *pm_scratch)
+                                max_stress, h_dpos[s], h_dlength[s], o_rod_index[row],
+                                *pm_scratch)
             sign = 0  # stays 0 where the reference path stores no values
             if st == PM_OK:
                 sign = int(scalars[SC_IK_SIGN])  # from a regular LU: +-1
@@ -414,6 +700,7 @@ def plane_wavefront(
                 q[:] = np.nan
                 jt[:] = np.nan
                 max_strain[:] = np.nan
+                o_rod_index[row, :] = 0
                 o_reason[row] = codes[C_SINGULAR_CONDITION]
                 o_seconds[row] = _monotonic(clock_id) - t0
                 continue
@@ -428,6 +715,7 @@ def plane_wavefront(
             o_ik_min[row] = scalars[SC_IK_MIN]
             o_fk_cond[row] = scalars[SC_FK_COND]
             o_sign[row] = sign
+            o_k_min[row] = scalars[SC_K_MIN]
             # the checks after convergence, in the reference path's order
             if sign != p_sign:
                 reason = C_SINGULAR_DET
@@ -435,6 +723,10 @@ def plane_wavefront(
                 reason = C_SINGULAR_CONDITION
             elif _nanmin_row(o_sv[row]) < jt_drop_ratio * p_svmin:
                 reason = C_SINGULAR_JT
+            elif checks[3] and not (scalars[SC_K_MIN] > 0.0 and _all_zero(o_rod_index[row])):
+                # the second variation's index: the rods' own plus K_red's negative
+                # eigenvalues (Haynsworth; docs/model.md section 2.6)
+                reason = C_UNSTABLE
             else:
                 reason = C_REACHABLE
                 if checks[0]:
