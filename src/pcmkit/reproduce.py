@@ -230,15 +230,17 @@ def _notes(robot: Any) -> str:
 
 
 def _planes(robot: Any, settings: ReproduceSettings, step: float, loads: Sequence[Any],
-            limits: tuple[str, ...]) -> np.ndarray:
-    from .analysis.workspace import WavefrontOptions, axis_range
+            limits: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Each load case's planes: along the line where its wavefront starts (the axis, or the
+    vertical through the loaded home pose), ``settings.planes`` of them centred on its
+    start, or all that line reaches."""
+    from .analysis.workspace import WavefrontOptions, plane_heights
 
-    z0 = float(robot.home_solution().position[2])
-    if settings.planes is not None:
-        k = np.arange(settings.planes) - (settings.planes - 1) // 2
-        return z0 + k * settings.plane_spacing
     opts = WavefrontOptions(step, limits=limits)
-    return axis_range(robot, settings.plane_spacing, loads, opts=opts)
+    zs = plane_heights(robot, settings.plane_spacing, loads, opts=opts, count=settings.planes)
+    z0 = float(robot.home_solution().position[2])
+    # a case whose line starts nowhere still gets the home plane (its map is empty)
+    return {k: (v if len(v) else np.array([z0])) for k, v in zs.items()}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -303,12 +305,11 @@ def _workspace_run(out: Path, settings: ReproduceSettings, name: str, step: floa
                    store=store, fresh=True)
     write_netcdf(ds, out / data)
     _remove_tree(store)
-    zs = ", ".join(f"{v:.3f}" for v in z)
+    zs = "; ".join(f"{case}: {', '.join(f'{v:.3f}' for v in heights)}"
+                   for case, heights in z.items())
     source = (f"`pcmkit.analysis.workspace.workspace(robot, z, step={step:g}, "
-              f"load_cases=..., limits=('actuator_range',))`; planes z = {zs} m; "
-              f"equivalent command: `pcmkit workspace {name} --z "
-              f"{'auto:' + format(settings.plane_spacing, 'g') if settings.planes is None else ','.join(f'{v:.3f}' for v in z)}"  # noqa: E501
-              f" --step {step:g} --limits actuator_range --load-cases ... --out {data}`")
+              f"load_cases=..., limits=('actuator_range',))` with each load case's planes "
+              f"from `plane_heights` (z = {zs} m)")
     return ds, data, source
 
 
@@ -322,7 +323,8 @@ def _remove_tree(path: Path) -> None:
 _REASON_TEXT = {"not_converged": "no equilibrium found", "singular_det": "a singularity",
                 "singular_condition": "ill-conditioning", "singular_jt": "a J_T singularity",
                 "actuator_range": "the actuators' stroke", "joint_tilt": "the joints' tilt",
-                "strain_limit": "the strain limit", "grid_limit": "the grid's edge"}
+                "strain_limit": "the strain limit", "grid_limit": "the grid's edge",
+                "unstable": "elastic instability"}
 
 
 def stopped_by(counts: dict[str, int]) -> str:
@@ -550,14 +552,18 @@ def _report(rec: Reproduction, designs: dict[str, str]) -> str:
                 f"reachable in {by['Fy10']['planes']} plane(s)"
                 + (f"; mean parasitic angle near the axis "
                    f"{_f(by['Fy10']['central_parasitic_deg_mean'])} deg" if by["Fy10"]["planes"]
-                   else "") + "). Without a vertical load the rods are slack and the IK at the "
-                "centre leaves the level branch (docs/workspace.md).",
-                *(["- Panel (c) is empty: under Fy = 10 N the centre x = y = 0 is accepted in "
-                   "no plane, and the wavefront starts only there (the paper's rule; "
-                   "`pcmkit workspace --seed-search R` tries off-centre seeds)."]
-                  if by["Fy10"]["planes"] == 0 else []),
+                   else "") + "). Without a vertical load the rods are slack: at the home "
+                "inputs the platform swings out to the side and up (the loaded home pose, "
+                "found past two folds), and the planes start under it, reached by "
+                "continuation from it (docs/workspace.md).",
+                *(["- Panel (c) is empty: under Fy = 10 N neither the centre nor the point "
+                   "under the loaded home pose is accepted in any plane."]
+                  if by["Fy10"]["volume_reachable"] == 0 else []),
                 f"- Fx = 10 N + Fz = 50 N: <= 5 deg volume "
-                f"{_litres(by['Fx10_Fz50']['volume_low_parasitic'])} L.", ""]
+                f"{_litres(by['Fx10_Fz50']['volume_low_parasitic'])} L; "
+                f"{by['Fx10_Fz50']['stop_reasons'].get('unstable', 0)} point(s) stopped as "
+                "elastically unstable (held at the centre, the two rods facing the load "
+                "carry it in compression beyond their buckling load; docs/workspace.md).", ""]
     if "figures12_14" in n:
         t = n["figures12_14"]
         lines += ["### Figures 12-14: motions along Z, X, Y (keops-delta, no load)", "",

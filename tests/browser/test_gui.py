@@ -140,6 +140,11 @@ def test_trajectory_upload_plays_and_plots(page, tmp_path, artifacts):
     page.click("#traj-play")
     _wait_text(page, "#traj-time", r"t = 1\.00 s")
     _wait_text(page, "#traj-play", "^play$")
+    # the readout follows the last frame in its own callback: wait for it to land
+    page.wait_for_function(
+        "() => { const e = document.querySelector('#readout-2');"
+        " return e && Math.abs(parseFloat(e.innerText.split(',')[0])) <= 0.05; }",
+        timeout=WAIT)
     assert _position_mm(page)[0] == pytest.approx(0, abs=0.05)  # back at the end point
     shape_x = page.evaluate("() => document.querySelector('#traj-plots .js-plotly-plot')"
                             "._fullLayout.shapes[0].x0")

@@ -59,6 +59,7 @@ def no_solve(monkeypatch):
     monkeypatch.setattr(tr, "solve_trajectory", refuse)
     monkeypatch.setattr(ws, "workspace", refuse)
     monkeypatch.setattr(ws, "axis_range", refuse)
+    monkeypatch.setattr(ws, "plane_heights", refuse)
 
 
 def _unwritable(folder: str) -> str:

@@ -78,6 +78,7 @@ def test_failed_centre_seed_is_reached_by_the_wavefront(monkeypatch):
         return cold(robot, position, load, orientation)
 
     monkeypatch.setattr(W, "_cold_solve", failing_centre)
+    monkeypatch.setattr(W, "_from_loaded_home", failing_centre)  # (no load: the home pose)
     opts = WavefrontOptions(0.02, limits=("actuator_range",), max_radius=0.08,
                             seed_search=0.04)
     ref = _plane(robot, 0.46, LoadCase("no_load"), opts, False, monkeypatch)

@@ -140,3 +140,41 @@ def test_options_are_checked_by_name():
         WavefrontOptions(0.01, max_bisections=11)
     with pytest.raises(ValueError, match="max_bisections"):
         WavefrontOptions(0.01, max_bisections=1.5)
+
+
+def test_lateral_load_plane_is_seeded_from_the_loaded_home_pose():
+    """Fy = 10 N (Figure 8c): the centre of no plane is accepted (the rods are slack and the
+    platform swings out); the plane through the loaded home pose starts at the grid node
+    under it, reached by continuation from that pose, and holds a map."""
+    robot = pcmkit.load_design("keops-delta")
+    load = LoadCase.from_wrench([0, 10, 0])
+    home = W.loaded_home(robot, load)
+    assert home.converged and home.stable
+    assert np.sum(home.tip_forces, axis=0) == pytest.approx([0, 10, 0], abs=1e-5)
+    assert home.position[1] > 0.4  # swung out by almost half a metre
+    h = 0.02
+    plane = solve_plane(robot, float(home.position[2]), load,
+                        WavefrontOptions(h, limits=("actuator_range",)))
+    seed = (int(plane["i"][0]), int(plane["j"][0]))
+    assert seed == (round(home.position[0] / h), round(home.position[1] / h))
+    assert plane["stop_reason"][0] == 0 and len(_reached(plane)) >= 15
+    centre = np.flatnonzero((plane["i"] == 0) & (plane["j"] == 0))
+    assert len(centre) == 1 and plane["stop_reason"][centre[0]] != 0
+    # the plane's heights follow that line, not the axis
+    zs = W.plane_heights(robot, 0.05, [load], WavefrontOptions(h, limits=("actuator_range",)))
+    assert abs(zs["Fy10"] - home.position[2]).min() <= 0.025
+
+
+def test_workspace_with_planes_per_load_case():
+    robot = pcmkit.load_design("keops-delta")
+    cases = [LoadCase("no_load"), LoadCase("Fz10", (0.0, 0.0, 10.0))]
+    ds = W.workspace(robot, {"no_load": [0.46], "Fz10": [0.44, 0.46]}, 0.04, load_cases=cases,
+                     max_radius=0.05)
+    np.testing.assert_array_equal(ds["z"].values, [0.44, 0.46])
+    np.testing.assert_array_equal(ds["plane_computed"].values, [[False, True], [True, True]])
+    assert not ds["reachable"].sel(load_case="no_load", z=0.44).any()
+    assert ds["reachable"].sel(load_case="Fz10", z=0.44).any()
+    with pytest.raises(ValueError, match="z: heights per load case must name the load cases"):
+        W.workspace(robot, {"no_load": [0.46]}, 0.04, load_cases=cases, max_radius=0.05)
+    with pytest.raises(ValueError, match="z: heights per load case need load_cases"):
+        W.workspace(robot, {"no_load": [0.46]}, 0.04, max_radius=0.05)

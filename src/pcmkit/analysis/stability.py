@@ -37,11 +37,30 @@ from ..rod.reference import hat as _hat
 from ..rod.stability import condense_rod, stability_parameters, substeps
 from ..rotations import matrix_from_quaternion
 
-__all__ = ["Stability", "condensed_stiffness", "reduced_eigenvalues", "reduced_stiffness",
+__all__ = ["Stability", "condensed_stiffness", "marginal_tolerance", "reduced_eigenvalues",
+           "reduced_stiffness",
            "segment_rod_index", "stability"]
 
-#: relative size (to the largest) below which the smallest eigenvalue counts as zero
+#: relative size (to the median magnitude) below which the smallest eigenvalue counts as
+#: zero; the median, not the largest: rods aligned with a platform direction make that
+#: direction's stiffness nearly infinite (inextensible rods), which says nothing about the
+#: softest one
 MARGINAL = 1e-9
+
+
+def marginal_tolerance(w: NDArray) -> float:
+    """Magnitude below which the smallest of the reduced stiffness's eigenvalues ``w``
+    counts as zero: MARGINAL times their median magnitude, or the rounding of the largest
+    (1e3 eps of it), whichever is larger.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bool(marginal_tolerance(np.array([1.05, 43.5, 43.5, 2.8e7, 2.8e7, 4.4e9])) < 1.05)
+    True
+    """
+    a = np.abs(np.asarray(w, dtype=float))
+    return float(max(MARGINAL * np.median(a), 1e3 * np.finfo(float).eps * np.max(a)))
 #: condition number of the rods' (scaled) block of the solver Jacobian beyond which its
 #: Schur complement is rounding (thin rods spanning many bending lengths, docs/model.md
 #: section 2.8): the condensed rods give the reduced stiffness there
@@ -160,15 +179,15 @@ def stability(robot, sol) -> Stability:
     Ks = 0.5 * (K_red + K_red.T) * np.outer(U, U)
     w = np.linalg.eigvalsh(Ks)
     lam = float(w[0])
-    scale = float(np.max(np.abs(w)))
-    index = int(rod_index.sum()) + int(np.count_nonzero(w < -MARGINAL * scale))
+    tol = marginal_tolerance(w)
+    index = int(rod_index.sum()) + int(np.count_nonzero(w < -tol))
     if index > 0:
         where = [f"rod {i + 1}: {int(v)}" for i, v in enumerate(rod_index) if v]
         msg = (f"unstable: {index} unstable direction(s)"
                + (f" (with the platform held: {', '.join(where)})" if where else "")
                + f"; smallest stiffness eigenvalue {lam:.4g} N/m")
         status, stable = "unstable", False
-    elif abs(lam) <= MARGINAL * scale:
+    elif abs(lam) <= tol:
         status, stable = "marginal", False
         msg = f"marginal: the smallest stiffness eigenvalue is {lam:.3g} N/m (a fold)"
     else:

@@ -73,6 +73,8 @@ __all__ = [
     "WavefrontOptions",
     "axis_range",
     "iter_load_cases",
+    "loaded_home",
+    "plane_heights",
     "solve_plane",
     "summary_table",
     "workspace",
@@ -815,6 +817,58 @@ def _stability_parameters(robot) -> NDArray[np.float64]:
     return prm
 
 
+def loaded_home(robot, load: LoadCase):
+    """The forward kinematics at the home inputs under ``load``: where the loaded robot
+    rests before it moves (the robust cold path: vertical load first, past folds; its
+    ``stable`` says whether it is an energy minimum). Memoised per robot and load.
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> sol = loaded_home(robot, LoadCase.from_wrench([0, 0, 50]))
+    >>> sol.converged, sol.stable, round(float(sol.position[2]), 3)
+    (True, True, 0.464)
+    """
+    memo = robot.__dict__.setdefault("_workspace_loaded_home", {})
+    key = (tuple(float(v) for v in load.force), tuple(float(v) for v in load.moment))
+    sol = memo.get(key)
+    if sol is None:
+        sol = memo[key] = robot.forward(robot.home_inputs, force=load.force,
+                                        moment=load.moment)
+    return sol
+
+
+def _from_loaded_home(robot, position: Sequence[float], load: LoadCase, orientation):
+    """IK of a seed point by continuation from the loaded home pose (:func:`loaded_home`)
+    in the platform pose: the load is already carried, so the path does not cross the
+    folds a load ramp at the seed point meets."""
+    home = loaded_home(robot, load)
+    if not (home.converged and home.stable):
+        return home  # not converged, or no minimum: not a seed
+    kw: dict[str, Any] = {"enforce_limits": False}
+    if orientation is not None:
+        kw["orientation"] = orientation
+    return robot.inverse(position, force=load.force, moment=load.moment, guess=home, **kw)
+
+
+def _seeds(robot, z: float, load: LoadCase, opts: WavefrontOptions, r2: float):
+    """The seeds a plane tries, in order, with how each is solved: the centre by a load
+    ramp there (the paper's rule); then, by continuation from the loaded home pose, the
+    centre and the grid node under the loaded home pose; then the rays of ``seed_search``
+    (load ramps). Yields (i, j, solve)."""
+    yield 0, 0, _cold_solve
+    home = loaded_home(robot, load)
+    if home.converged and home.stable:
+        yield 0, 0, _from_loaded_home
+        h = opts.step
+        i, j = int(round(home.position[0] / h)), int(round(home.position[1] / h))
+        if (i, j) != (0, 0) and (i * h) ** 2 + (j * h) ** 2 <= r2:
+            yield i, j, _from_loaded_home
+    for i, j in _seed_candidates(opts)[1:]:
+        yield i, j, _cold_solve
+
+
 def _seed_candidates(opts: WavefrontOptions) -> list[tuple[int, int]]:
     """Grid points to try as the seed, centre first, then 8 rays (deterministic order)."""
     h = opts.step
@@ -886,7 +940,8 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
                 and not _full_check(robot, opts) else None)
     r2 = radius * radius * (1 + 1e-12)
 
-    def visit(i: int, j: int, parent: _Point | None, guess, handover=None) -> bool:
+    def visit(i: int, j: int, parent: _Point | None, guess, handover=None,
+              seed=_cold_solve) -> bool:
         x, y = i * h, j * h
         offset = (0, 0) if parent is None else (parent.i - i, parent.j - j)
         if x * x + y * y > r2:
@@ -897,7 +952,7 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
         t0 = clock()
         iterations = jacobians = solves = 0
         if guess is None:
-            sol = _cold_solve(robot, [x, y, z], load, orientation)
+            sol = seed(robot, [x, y, z], load, orientation)
         else:
             base = guess
             if handover is not None:
@@ -921,15 +976,16 @@ def solve_plane(robot, z: float, load: LoadCase, opts: WavefrontOptions) -> dict
             front[(i, j)] = (_with_linearization(sol, lin), handover)
             queue.append((i, j))
         elif parent is None:  # a failed seed: kept aside, the wavefront may still reach it
-            failed_seeds.append(pt)
+            if not any(p.i == i and p.j == j for p in failed_seeds):
+                failed_seeds.append(pt)
             return False
         points.append(pt)
         seen[(i, j)] = pt
         return reason == "reachable"
 
     failed_seeds: list[_Point] = []
-    for i, j in _seed_candidates(opts):
-        if visit(i, j, None, None):
+    for i, j, how in _seeds(robot, z, load, opts, r2):
+        if visit(i, j, None, None, seed=how):
             break
     if compiled is not None and queue and front[queue[0]][1] is not None:
         # the rest of the plane in one compiled call
@@ -1000,14 +1056,19 @@ _SIGNS = frozenset({"ik_det_sign", "rod_index"})
 # ---------------------------------------------------------------------------------------------
 
 
-def axis_range(robot, step: float, loads: Iterable[LoadCase] = (LoadCase("no_load"),),
-               opts: WavefrontOptions | None = None, max_planes: int = 400) -> NDArray:
-    """Plane heights covering the axis x = y = 0 where the wavefront would start.
+def plane_heights(robot, step: float, loads: Iterable[LoadCase] = (LoadCase("no_load"),),
+                  opts: WavefrontOptions | None = None, max_planes: int = 400,
+                  count: int | None = None) -> dict[str, NDArray]:
+    """Plane heights of each load case: the vertical line where its wavefront starts.
 
-    Walks the axis from the home height up and down in steps of ``step`` (warm-started, with
-    the wavefront's checks, including the design's limits in ``opts.limits``) until a point
-    fails, for every load case; returns the heights home_z + k step (k integer) between the
-    lowest and the highest accepted point of any case.
+    The line is the axis x = y = 0 if its point at the home height is accepted (a load ramp
+    there, the paper's rule), else the vertical through the loaded home pose (the forward
+    kinematics at the home inputs under the load, :func:`loaded_home`; its point at the
+    lattice height nearest to it solved by continuation from there), the seed the planes
+    then use (:func:`solve_plane`). It is walked up and down in steps of ``step``
+    (warm-started, with the wavefront's checks, including the design's limits in
+    ``opts.limits`` and the stability check) until a point fails. The heights are on one
+    lattice, home_z + k step (k integer).
 
     Parameters
     ----------
@@ -1019,10 +1080,95 @@ def axis_range(robot, step: float, loads: Iterable[LoadCase] = (LoadCase("no_loa
         Checks and iteration cap (default: ``WavefrontOptions(min(step, 0.05))``).
     max_planes : int
         Safety bound on the walk in each direction.
+    count : int, optional
+        Instead of walking, ``count`` heights centred on the start of each case's line.
 
     Returns
     -------
-    (K,) numpy array of z, ascending (empty if the axis is nowhere reachable).
+    dict
+        Load case name -> (K,) heights, ascending (empty if no start is accepted).
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> opts = WavefrontOptions(0.01, limits=("actuator_range",))  # the paper's figures'
+    >>> zs = plane_heights(robot, 0.05, [LoadCase("no_load"), LoadCase("Fy10", (0, 10, 0))],
+    ...                    opts, count=1)
+    >>> [round(float(z), 3) for z in zs["no_load"]], [round(float(z), 3) for z in zs["Fy10"]]
+    ([0.46], [0.01])
+    """
+    if not (math.isfinite(step) and step > 0):
+        raise ValueError(f"step must be positive, got {step!r}")
+    if count is not None and (isinstance(count, bool) or not isinstance(count, int | np.integer)
+                              or count < 1):
+        raise ValueError(f"count must be a positive integer, got {count!r}")
+    opts = opts or WavefrontOptions(min(step, 0.05))
+    orientation = _orientation(robot, opts)
+    z0 = float(robot.home_solution().position[2])
+    out: dict[str, NDArray] = {}
+    for load in loads:
+        ks = _line_walk(robot, load, opts, orientation, step, z0, max_planes, count)
+        out[load.name] = (z0 + np.arange(min(ks), max(ks) + 1) * step if ks
+                          else np.zeros(0))
+    return out
+
+
+def _line_walk(robot, load: LoadCase, opts: WavefrontOptions, orientation, step: float,
+               z0: float, max_planes: int, count: int | None) -> list[int]:
+    """The lattice indices k (heights z0 + k step) of one load case's line (see
+    :func:`plane_heights`)."""
+    x = y = 0.0
+    k0 = 0
+    start = _cold_solve(robot, [0.0, 0.0, z0], load, orientation)
+    reason, values, lin = _assess(robot, start, None, opts)
+    if reason != "reachable":
+        home = loaded_home(robot, load)
+        if not (home.converged and home.stable):
+            return []
+        h = opts.step
+        x, y = round(home.position[0] / h) * h, round(home.position[1] / h) * h
+        k0 = int(round((home.position[2] - z0) / step))
+        start = _from_loaded_home(robot, [x, y, z0 + k0 * step], load, orientation)
+        reason, values, lin = _assess(robot, start, None, opts)
+        if reason != "reachable":
+            return []
+    if count is not None:
+        return list(range(k0 - (count - 1) // 2, k0 - (count - 1) // 2 + count))
+    kw: dict[str, Any] = {"force": load.force, "moment": load.moment,
+                          "enforce_limits": False, "max_iterations": opts.max_iterations}
+    if orientation is not None:
+        kw["orientation"] = orientation
+    ks = [k0]
+    for sign in (1, -1):
+        prev, pv = _with_linearization(start, lin), _Point(0, 0, 0, values=values)
+        for k in range(1, max_planes + 1):
+            sol = robot.inverse([x, y, z0 + (k0 + sign * k) * step], guess=prev, **kw)
+            reason, values_k, lin_k = _assess(robot, sol, pv, opts)
+            if reason != "reachable":
+                break
+            ks.append(k0 + sign * k)
+            prev, pv = _with_linearization(sol, lin_k), _Point(0, 0, 0, values=values_k)
+    return ks
+
+
+def axis_range(robot, step: float, loads: Iterable[LoadCase] = (LoadCase("no_load"),),
+               opts: WavefrontOptions | None = None, max_planes: int = 400) -> NDArray:
+    """Plane heights covering every load case's line (the union of :func:`plane_heights`).
+
+    Parameters
+    ----------
+    robot : pcmkit.Robot
+    step : float
+        Spacing of the planes, m.
+    loads : iterable of LoadCase
+    opts : WavefrontOptions, optional
+    max_planes : int
+        Safety bound on the walk in each direction.
+
+    Returns
+    -------
+    (K,) numpy array of z, ascending (empty if no line is reachable).
 
     Examples
     --------
@@ -1031,36 +1177,13 @@ def axis_range(robot, step: float, loads: Iterable[LoadCase] = (LoadCase("no_loa
     >>> bool(z.min() < 0.46 < z.max())
     True
     """
-    if not (math.isfinite(step) and step > 0):
-        raise ValueError(f"step must be positive, got {step!r}")
-    opts = opts or WavefrontOptions(min(step, 0.05))
-    orientation = _orientation(robot, opts)
-    home = robot.home_solution()
-    z0 = float(home.position[2])
-    ks: list[int] = []
-    for load in loads:
-        kw: dict[str, Any] = {"force": load.force, "moment": load.moment,
-                              "enforce_limits": False}
-        if orientation is not None:
-            kw["orientation"] = orientation
-        centre = _cold_solve(robot, [0.0, 0.0, z0], load, orientation)
-        reason, centre_values, lin = _assess(robot, centre, None, opts)
-        if reason != "reachable":
-            continue
-        ks.append(0)
-        for sign in (1, -1):
-            prev, pv = _with_linearization(centre, lin), _Point(0, 0, 0, values=centre_values)
-            for k in range(1, max_planes + 1):
-                sol = robot.inverse([0.0, 0.0, z0 + sign * k * step], guess=prev,
-                                    max_iterations=opts.max_iterations, **kw)
-                reason, values, lin = _assess(robot, sol, pv, opts)
-                if reason != "reachable":
-                    break
-                ks.append(sign * k)
-                prev, pv = _with_linearization(sol, lin), _Point(0, 0, 0, values=values)
-    if not ks:
+    per_case = plane_heights(robot, step, loads, opts, max_planes)
+    zs = [z for z in per_case.values() if len(z)]
+    if not zs:
         return np.zeros(0)
-    return z0 + np.arange(min(ks), max(ks) + 1) * step
+    z0 = float(robot.home_solution().position[2])
+    ks = np.rint((np.concatenate(zs) - z0) / step).astype(int)
+    return z0 + np.arange(ks.min(), ks.max() + 1) * step
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1118,7 +1241,8 @@ def _single_threaded() -> bool:
         return False
 
 
-def _manifest(robot, z: NDArray, cases: Sequence[LoadCase], opts: WavefrontOptions) -> dict:
+def _manifest(robot, z: NDArray, cases: Sequence[LoadCase], opts: WavefrontOptions,
+              computed: NDArray | None = None) -> dict:
     from .. import __version__
     from ..design import design_to_toml
 
@@ -1132,6 +1256,8 @@ def _manifest(robot, z: NDArray, cases: Sequence[LoadCase], opts: WavefrontOptio
         "z": [float(v) for v in z],
         "load_cases": [asdict(c) for c in cases],
         "options": asdict(opts),
+        **({} if computed is None or computed.all() else
+           {"planes_per_case": computed.astype(int).tolist()}),
     }
 
 
@@ -1210,11 +1336,19 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         seed_search=float(seed_search), stability=stability, max_bisections=max_bisections,
     )
     _orientation(robot, opts)
-    zs = np.asarray(z, dtype=float).reshape(-1)
+    per_case = None
+    if isinstance(z, Mapping):
+        if load_cases is None:
+            raise ValueError("z: heights per load case need load_cases")
+        per_case = {str(k): np.asarray(v, dtype=float).reshape(-1) for k, v in z.items()}
+        zs = np.concatenate(list(per_case.values())) if per_case else np.zeros(0)
+        zs = np.unique(zs)
+    else:
+        zs = np.asarray(z, dtype=float).reshape(-1)
+        if len(np.unique(zs)) != zs.size:
+            raise ValueError("z: plane heights must be distinct")
     if zs.size == 0 or not np.all(np.isfinite(zs)):
         raise ValueError(f"z must be one or more finite heights, got {z!r}")
-    if len(np.unique(zs)) != zs.size:
-        raise ValueError("z: plane heights must be distinct")
     zs = np.sort(zs)
     single = load_cases is None
     if single:
@@ -1228,14 +1362,21 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
         names = [c.name for c in cases]
         if len(set(names)) != len(names):
             raise ValueError("load_cases: names must be distinct")
+        if per_case is not None and set(per_case) != set(names):
+            raise ValueError(f"z: heights per load case must name the load cases "
+                             f"({', '.join(names)}), got {', '.join(per_case)}")
+    computed = np.ones((len(cases), len(zs)), dtype=bool)
+    if per_case is not None:
+        for c, case in enumerate(cases):
+            computed[c] = np.isin(zs, per_case[case.name])
     tasks = [(_task_key(c, k), float(zk), case, opts)
-             for c, case in enumerate(cases) for k, zk in enumerate(zs)]
+             for c, case in enumerate(cases) for k, zk in enumerate(zs) if computed[c, k]]
     planes: dict[str, dict] = {}
     st = None
     if store is not None:
         from ..io.results import PlaneStore
 
-        st = PlaneStore(store, _manifest(robot, zs, cases, opts), fresh=fresh)
+        st = PlaneStore(store, _manifest(robot, zs, cases, opts, computed), fresh=fresh)
         planes.update(st.read_valid())  # a damaged plane file is solved again
     resumed = len(planes)
     todo = [t for t in tasks if t[0] not in planes]
@@ -1265,8 +1406,10 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
     wall = time.perf_counter() - t_wall
     if stats is not None:
         stats.update(_run_stats(planes, [t[0] for t in todo], wall, resumed))
-    ds = _assemble(robot, zs, cases, opts, [[planes[_task_key(c, k)] for k in range(len(zs))]
-                                            for c in range(len(cases))], single)
+    empty = _pack(robot, [])
+    ds = _assemble(robot, zs, cases, opts,
+                   [[planes[_task_key(c, k)] if computed[c, k] else empty
+                     for k in range(len(zs))] for c in range(len(cases))], single, computed)
     return ds
 
 
@@ -1420,7 +1563,8 @@ _UNITS = {
 
 
 def _assemble(robot, zs: NDArray, cases: Sequence[LoadCase], opts: WavefrontOptions,
-              planes: Sequence[Sequence[dict]], single: bool) -> Any:
+              planes: Sequence[Sequence[dict]], single: bool,
+              computed: NDArray | None = None) -> Any:
     import xarray as xr
 
     from .. import __version__
@@ -1479,6 +1623,9 @@ def _assemble(robot, zs: NDArray, cases: Sequence[LoadCase], opts: WavefrontOpti
                                   "parent, more: bisected; 0: not solved)"}),
         "parent_dx": (dims, pdi, {"long_name": "x offset of the parent point, grid steps"}),
         "parent_dy": (dims, pdj, {"long_name": "y offset of the parent point, grid steps"}),
+        "plane_computed": (("load_case", "z"),
+                           np.ones((nc, nz), dtype=bool) if computed is None else computed,
+                           {"long_name": "the wavefront ran in this plane for this case"}),
     }
     for name, arr in values.items():
         unit, long = _UNITS[name]

@@ -317,13 +317,24 @@ def cmd_workspace(args: argparse.Namespace) -> int:
                         stall_limit=args.stall_limit, max_condition=args.max_condition,
                         orientation=None if orientation is None else tuple(orientation))
         loads = cases or [ws.LoadCase.from_wrench(force, moment)]
-        zs = call_api(options, ws.axis_range, robot, dz, loads, opts)
-        if len(zs) == 0:
-            print(f"{robot.name}: the axis x = y = 0 is not reachable near the home height "
-                  "under this load (no planes)", file=sys.stderr)
+        per_case = call_api(options, ws.plane_heights, robot, dz, loads, opts)
+        for name, heights in per_case.items():
+            if len(heights):
+                print(f"{robot.name}, {name}: planes z = {heights[0]:.4g} .. "
+                      f"{heights[-1]:.4g} m ({len(heights)}, {dz:g} m apart) from the line "
+                      "search", file=sys.stderr)
+            else:
+                print(f"{robot.name}, {name}: neither the axis x = y = 0 nor the loaded home "
+                      "pose is reachable near the home height (no planes)", file=sys.stderr)
+        per_case = {k: v for k, v in per_case.items() if len(v)}
+        if not per_case:
             return 1
-        print(f"{robot.name}: planes z = {zs[0]:.4g} .. {zs[-1]:.4g} m ({len(zs)}, "
-              f"{dz:g} m apart) from the axis search", file=sys.stderr)
+        if cases is None:
+            zs = next(iter(per_case.values()))
+        else:
+            # cases without a plane keep one empty home plane
+            z0 = float(robot.home_solution().position[2])
+            zs = {c.name: per_case.get(c.name, [z0]) for c in cases}
     else:
         zs = zspec
     store = out.with_name(out.name + ".parts")

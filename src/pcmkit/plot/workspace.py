@@ -27,7 +27,7 @@ _CMAP = "jet_r"
 _REASON_COLOURS = {
     "not_converged": "0.35", "singular_det": "magenta", "singular_condition": "purple",
     "singular_jt": "black", "actuator_range": "tab:orange", "joint_tilt": "tab:brown",
-    "strain_limit": "tab:olive", "grid_limit": "0.8",
+    "strain_limit": "tab:olive", "grid_limit": "0.8", "unstable": "tab:red",
 }
 
 
