@@ -2,10 +2,14 @@
 
 Anchors: the unloaded keops-delta has, besides its home pose, a flipped pose repeated by
 its three-fold symmetry (same energy, positions turned by 120 deg about z); under a lateral
-load the detour through Fz = 50 N reaches an unstable equilibrium above the stable one.
+load the detour through Fz = 50 N reaches an unstable equilibrium above the stable one; a
+planar three-rod robot (tests/data/planar-three-rod.toml) past its sway loads has its
+equilibria in mirror pairs, and a denser, wider search finds none that the default misses.
 """
 
 from __future__ import annotations
+
+import pathlib
 
 import numpy as np
 import pytest
@@ -70,3 +74,48 @@ def test_a_lateral_load_has_a_stable_and_an_unstable_equilibrium(keops):
 def test_bad_options_are_refused_by_name(keops, kw, name):
     with pytest.raises(ValueError, match=name):
         keops.equilibria(keops.home_inputs, **kw)
+
+
+PLANAR = pathlib.Path(__file__).parents[1] / "data" / "planar-three-rod.toml"
+
+
+@pytest.fixture(scope="module")
+def planar():
+    """Three clamped 0.3 m rods in the x-z plane under 5 N of compression: past the sway
+    loads in both directions (out of the plane the platform turns freely about its rod line
+    and the rods act as cantilevers, pi^2 EI / (4 L^2) each; in the plane they are guided,
+    pi^2 EI / L^2 each: 0.84 N and 3.4 N for the three)."""
+    robot = pcmkit.load_design(PLANAR)
+    return robot, robot.equilibria([0.3, 0.3, 0.3], force=[0, 0, -5])
+
+
+def test_planar_robot_equilibria_are_those_a_denser_search_finds(planar):
+    """The anchor of Till and Rucker's planar enumeration (Mathematics 12(22) 3562, 2024):
+    the default search finds every equilibrium a search with twice the starts, another seed
+    and five times the spread finds."""
+    robot, eqs = planar
+    dense = robot.equilibria([0.3, 0.3, 0.3], force=[0, 0, -5], starts=48, seed=2,
+                             spread=1.5)
+
+    def pose(e):
+        return np.concatenate([e.solution.position, e.solution.rotation_matrix.ravel()])
+
+    for d in dense:
+        assert min(np.abs(pose(d) - pose(e)).max() for e in eqs) < 1e-6, d.solution.position
+    assert len(eqs) >= 5
+
+
+def test_planar_robot_equilibria_come_in_mirror_pairs(planar):
+    robot, eqs = planar
+    straight = [e for e in eqs if np.linalg.norm(e.solution.position - [0, 0, 0.3]) < 1e-3]
+    # the straight robot: unstable in both sway directions
+    assert len(straight) == 1 and straight[0].index == 2
+    for e in eqs:
+        p = e.solution.position
+        assert np.abs(e.solution.equilibrium_error()).max() < 1e-8
+        for mirror in (np.array([-1.0, 1, 1]), np.array([1.0, -1, 1])):
+            twins = [f for f in eqs if np.linalg.norm(f.solution.position - mirror * p) < 1e-6]
+            assert twins and abs(twins[0].energy - e.energy) <= 1e-9 * max(abs(e.energy), 1e-3)
+    # the lowest: swayed out of the plane (the softer direction), stable
+    assert eqs[0].stable and abs(eqs[0].solution.position[1]) > 0.05
+    assert abs(eqs[0].solution.position[0]) < 1e-9
