@@ -23,7 +23,7 @@ from numba.core import event
 #: calls), as ``python benchmarks/bench_cold_start.py`` measures them; the notice's estimate.
 ESTIMATE_S: dict[str, float] = {
     "newton_solve": 45.0,
-    "plane_wavefront": 37.0,
+    "plane_wavefront": 53.0,
     "robot_linearize": 30.0,
     "sv_extremes": 12.0,
     "integrate_with_transition": 6.0,

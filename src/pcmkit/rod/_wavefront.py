@@ -126,7 +126,8 @@ def reduced_eigenvalues(J, nz, z_off, Ls, w):
                 Ai[a, b] = J[o + a, o + b]
         piv = np.empty(m, dtype=np.int64)
         if not K.lu_factor(Ai, piv):
-            w[:] = np.nan
+            for a in range(6):
+                w[a] = np.nan
             return False
         col = np.empty(m)
         x = np.empty(m)
@@ -146,28 +147,67 @@ def reduced_eigenvalues(J, nz, z_off, Ls, w):
             ua = Ls if a >= 3 else 1.0
             ub = Ls if b >= 3 else 1.0
             Ks[a, b] = 0.5 * (Kr[a, b] * ua + Kr[b, a] * ub) / (ua * ub)
-    if not np.all(np.isfinite(Ks)):
-        w[:] = np.nan
-        return False
-    w[:] = np.linalg.eigvalsh(Ks)
+    for a in range(6):
+        for b in range(6):
+            if not np.isfinite(Ks[a, b]):
+                for c in range(6):
+                    w[c] = np.nan
+                return False
+    symmetric_eigenvalues(Ks, w)
     return True
 
 
 @njit(**_JIT)
-def _rotation_of(y, R):
-    """R from the state's quaternion (normalised)."""
-    w, x, yy, z = y[3], y[4], y[5], y[6]
-    n = np.sqrt(w * w + x * x + yy * yy + z * z)
-    w, x, yy, z = w / n, x / n, yy / n, z / n
-    R[0, 0] = 1 - 2 * (yy * yy + z * z)
-    R[0, 1] = 2 * (x * yy - w * z)
-    R[0, 2] = 2 * (x * z + w * yy)
-    R[1, 0] = 2 * (x * yy + w * z)
-    R[1, 1] = 1 - 2 * (x * x + z * z)
-    R[1, 2] = 2 * (yy * z - w * x)
-    R[2, 0] = 2 * (x * z - w * yy)
-    R[2, 1] = 2 * (yy * z + w * x)
-    R[2, 2] = 1 - 2 * (x * x + yy * yy)
+def _matmul(A, B, out):
+    """out = A @ B for small matrices (plain loops: they compile far faster than numba's
+    matrix product)."""
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            acc = 0.0
+            for k in range(A.shape[1]):
+                acc += A[i, k] * B[k, j]
+            out[i, j] = acc
+
+
+@njit(**_JIT)
+def symmetric_eigenvalues(M, w):
+    """Eigenvalues of the symmetric matrix M (not modified), ascending, into w: cyclic
+    Jacobi rotations (small matrices; accurate to rounding relative to the largest)."""
+    n = M.shape[0]
+    A = M.copy()
+    for _ in range(64):
+        off = 0.0
+        tot = 0.0
+        for p in range(n):
+            for q in range(n):
+                v = A[p, q] * A[p, q]
+                tot += v
+                if p != q:
+                    off += v
+        if not off > 1e-32 * tot:  # (NaN: stop)
+            break
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                apq = A[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (A[q, q] - A[p, p]) / (2.0 * apq)
+                t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                if theta < 0.0:
+                    t = -t
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                sn = t * c
+                for k in range(n):
+                    akp, akq = A[k, p], A[k, q]
+                    A[k, p] = c * akp - sn * akq
+                    A[k, q] = sn * akp + c * akq
+                for k in range(n):
+                    apk, aqk = A[p, k], A[q, k]
+                    A[p, k] = c * apk - sn * aqk
+                    A[q, k] = sn * apk + c * aqk
+    for i in range(n):
+        w[i] = A[i, i]
+    w.sort()
 
 
 @njit(**_JIT)
@@ -175,41 +215,47 @@ def segment_stiffness(Phi, y_a, y_b, S):
     """The 12 x 12 symmetric stiffness of a segment in its two end poses from its transition
     matrix, into S; as ``pcmkit.rod.stability.stiffness_from_transition`` (same formulas).
     Returns False if the segment's d(end pose)/d(start wrench) is singular."""
+    Fqw = np.empty((6, 6))
+    Fqq = np.empty((6, 6))
+    Fwq = np.empty((6, 6))
+    Fww = np.empty((6, 6))
+    for a in range(6):
+        for b in range(6):
+            Fqq[a, b] = Phi[a, b]
+            Fqw[a, b] = Phi[a, 6 + b]
+            Fwq[a, b] = Phi[6 + a, b]
+            Fww[a, b] = Phi[6 + a, 6 + b]
     Ai = np.empty((6, 6))
-    if not K._small_inverse(Phi[0:6, 6:12], Ai):
+    if not K._small_inverse(Fqw, Ai):
         return False
     Ra = np.empty((3, 3))
     Rb = np.empty((3, 3))
-    _rotation_of(y_a, Ra)
-    _rotation_of(y_b, Rb)
-    # contiguous blocks: numba's matrix product takes those only without a warning
-    Fqq = np.ascontiguousarray(Phi[0:6, 0:6])
-    Fwq = np.ascontiguousarray(Phi[6:12, 0:6])
-    Fww = np.ascontiguousarray(Phi[6:12, 6:12])
-    AiFqq = Ai @ Fqq
+    K.quat_to_rot(y_a[3:7], Ra)
+    K.quat_to_rot(y_b[3:7], Rb)
+    AiFqq = np.empty((6, 6))
+    _matmul(Ai, Fqq, AiFqq)
+    tmp = np.empty((6, 6))
     raw = np.empty((12, 12))
-    raw[0:6, 0:6] = AiFqq
-    raw[0:6, 6:12] = -Ai
-    raw[6:12, 0:6] = Fwq - Fww @ AiFqq
-    raw[6:12, 6:12] = Fww @ Ai
+    _matmul(Fww, AiFqq, tmp)
+    for a in range(6):
+        for b in range(6):
+            raw[a, b] = AiFqq[a, b]
+            raw[a, 6 + b] = -Ai[a, b]
+            raw[6 + a, b] = Fwq[a, b] - tmp[a, b]
+    _matmul(Fww, Ai, tmp)
+    for a in range(6):
+        for b in range(6):
+            raw[6 + a, 6 + b] = tmp[a, b]
     # the rotation rows in the body frames (L_w = diag(I, R^T) at each end)
-    for blk, R in ((0, Ra), (6, Rb)):
+    for blk in (0, 6):
+        R = Ra if blk == 0 else Rb
         for c in range(12):
             v0, v1, v2 = raw[blk + 3, c], raw[blk + 4, c], raw[blk + 5, c]
             raw[blk + 3, c] = R[0, 0] * v0 + R[1, 0] * v1 + R[2, 0] * v2
             raw[blk + 4, c] = R[0, 1] * v0 + R[1, 1] * v1 + R[2, 1] * v2
             raw[blk + 5, c] = R[0, 2] * v0 + R[1, 2] * v1 + R[2, 2] * v2
-    # the chart terms -1/2 hat(R^T m) at a, +1/2 hat(R^T m) at b
-    for blk, R, y, sg in ((3, Ra, y_a, -0.5), (9, Rb, y_b, 0.5)):
-        m0 = R[0, 0] * y[10] + R[1, 0] * y[11] + R[2, 0] * y[12]
-        m1 = R[0, 1] * y[10] + R[1, 1] * y[11] + R[2, 1] * y[12]
-        m2 = R[0, 2] * y[10] + R[1, 2] * y[11] + R[2, 2] * y[12]
-        raw[blk, blk + 1] += sg * -m2
-        raw[blk, blk + 2] += sg * m1
-        raw[blk + 1, blk] += sg * m2
-        raw[blk + 1, blk + 2] += sg * -m0
-        raw[blk + 2, blk] += sg * -m1
-        raw[blk + 2, blk + 1] += sg * m0
+    # (the chart terms -1/2 hat(R^T m) at a and +1/2 hat(R^T m) at b of
+    # stiffness_from_transition are antisymmetric: the symmetric part drops them)
     for a in range(12):
         for b in range(12):
             S[a, b] = 0.5 * (raw[a, b] + raw[b, a])
@@ -219,7 +265,8 @@ def segment_stiffness(Phi, y_a, y_b, S):
 @njit(**_JIT)
 def _negatives(M):
     """Negative eigenvalues of the symmetric matrix M."""
-    w = np.linalg.eigvalsh(M)
+    w = np.empty(M.shape[0])
+    symmetric_eigenvalues(M, w)
     c = 0
     for v in w:
         if v < 0.0:
@@ -234,11 +281,13 @@ def with_section_compliance(Phi, y_a, y_b, length, sprm, out):
     C = diag(sprm[3:6]) (first order in the compliance; the inextensible map has no axial
     term, so its segment stiffness would not be finite); as
     ``pcmkit.analysis.stability._with_section_compliance``."""
-    out[:, :] = Phi
+    for a in range(12):
+        for b in range(13):
+            out[a, b] = Phi[a, b]
     Ra = np.empty((3, 3))
     Rb = np.empty((3, 3))
-    _rotation_of(y_a, Ra)
-    _rotation_of(y_b, Rb)
+    K.quat_to_rot(y_a[3:7], Ra)
+    K.quat_to_rot(y_b[3:7], Rb)
     for a in range(3):
         for b in range(3):
             acc = 0.0
@@ -263,6 +312,11 @@ def rod_indices(nodes, tips, Phi_all, seg, prm, sprm, joint, out):
     P = np.empty((6, 6))
     piv = np.empty((6, 6))
     pinv = np.empty((6, 6))
+    Sab = np.empty((6, 6))
+    Sba = np.empty((6, 6))
+    X = np.empty((6, 6))
+    Y = np.empty((6, 6))
+    P3 = np.empty((3, 3))
     for i in range(N):
         neg = 0
         ok = True
@@ -271,12 +325,16 @@ def rod_indices(nodes, tips, Phi_all, seg, prm, sprm, joint, out):
             if prm[i, 9] < 0.5:
                 with_section_compliance(Phi_all[i, k], nodes[i, k], end, seg[i], sprm[i], Phi)
             else:
-                Phi[:, :] = Phi_all[i, k]
+                for a in range(12):
+                    for b in range(13):
+                        Phi[a, b] = Phi_all[i, k, a, b]
             if not segment_stiffness(Phi, nodes[i, k], end, St):
                 ok = False
                 break
             if k == 0:
-                P[:, :] = St[6:12, 6:12]
+                for a in range(6):
+                    for b in range(6):
+                        P[a, b] = St[6 + a, 6 + b]
                 continue
             for a in range(6):
                 for b in range(6):
@@ -285,9 +343,15 @@ def rod_indices(nodes, tips, Phi_all, seg, prm, sprm, joint, out):
             if not K._small_inverse(piv, pinv):
                 ok = False
                 break
-            Sba = np.ascontiguousarray(St[6:12, 0:6])
-            Sab = np.ascontiguousarray(St[0:6, 6:12])
-            P[:, :] = St[6:12, 6:12] - Sba @ (pinv @ Sab)
+            for a in range(6):
+                for b in range(6):
+                    Sab[a, b] = St[a, 6 + b]
+                    Sba[a, b] = St[6 + a, b]
+            _matmul(pinv, Sab, X)
+            _matmul(Sba, X, Y)
+            for a in range(6):
+                for b in range(6):
+                    P[a, b] = St[6 + a, 6 + b] - Y[a, b]
         if not ok:
             out[i] = -1
             continue
@@ -297,7 +361,10 @@ def rod_indices(nodes, tips, Phi_all, seg, prm, sprm, joint, out):
                 P[a, b] = v
                 P[b, a] = v
         if joint[i] == K.SPHERICAL:
-            neg += _negatives(P[3:6, 3:6].copy())
+            for a in range(3):
+                for b in range(3):
+                    P3[a, b] = P[3 + a, 3 + b]
+            neg += _negatives(P3)
         elif joint[i] != K.CLAMPED:
             if P[5, 5] < 0.0:
                 neg += 1
@@ -526,9 +593,9 @@ def _bisected_solve(px, py, z, d, max_bisections, b_nodes, b_R, b_inputs, T, Phi
             if tn >= 1.0:
                 break
             t = tn
-            b_nodes[:, :, :] = nodes
-            b_R[:, :] = R
-            b_inputs[:] = inputs
+            K._copy3(b_nodes, nodes)
+            K._copy2(b_R, R)
+            K._copy1(b_inputs, inputs)
         else:
             frac *= 0.5
     return iterations, njev, solves
@@ -657,9 +724,9 @@ def plane_wavefront(
                            tips)
             iterations, njev, solves = int(info[1]), int(info[2]), 1
             if int(info[0]) != K.ST_CONVERGED and max_bisections > 0:
-                b_nodes[:, :, :] = h_nodes[ps]
-                b_R[:, :] = h_R[ps]
-                b_inputs[:] = h_inputs[ps]
+                K._copy3(b_nodes, h_nodes[ps])
+                K._copy2(b_R, h_R[ps])
+                K._copy1(b_inputs, h_inputs[ps])
                 iterations, njev, solves = _bisected_solve(
                     pi * h, pj * h, z, d, max_bisections, b_nodes, b_R, b_inputs, h_T[ps],
                     h_Phi[ps], h_dpos[ps], h_dlength[ps], ps_const, ps_scratch, ns_const,
