@@ -12,13 +12,17 @@ one unmeasured run of each so that compiling and caching do not count:
 * cold FK of keops-delta at the home inputs under Fy = 10 N (two folds: the snap path);
 * cold FK of keops-delta with 0.5 mm rods under Fz = 50 N (the uncondensed Newton);
 * a solve that finds no equilibrium: keops-delta, Fz = -10 kN warm from Fz = 20 N;
-* ``pcmkit.solve_rod`` of a 0.7 m, 1 mm Nitinol rod under a 50 N side force.
+* ``pcmkit.solve_rod`` of a 0.7 m, 1 mm Nitinol rod under a 50 N side force;
+* reach of a cold IK: stewart-gough, 25 random input sets within +-0.15 m of home (seed 0),
+  the FK of each, then a cold IK at the pose it reached: how many converge (and stable).
 """
 
 from __future__ import annotations
 
 import importlib.resources
 import time
+
+import numpy as np
 
 import pcmkit
 from pcmkit.design import loads_design
@@ -76,6 +80,20 @@ def main() -> int:
     pcmkit.solve_rod(0.7, **rod)
     t = cpu(lambda: pcmkit.solve_rod(0.7, **rod))
     print(f"solve_rod, 0.7 m x 1 mm Nitinol, 50 N side force: {t * 1e3:.0f} ms")
+    sg = pcmkit.load_design("stewart-gough")
+    rng = np.random.default_rng(0)
+    reached = solved = stable = 0
+    t = time.process_time()
+    for _ in range(25):
+        fk = sg.forward(sg.home_inputs + rng.uniform(-0.15, 0.15, size=6))
+        if not fk.converged:
+            continue
+        reached += 1
+        ik = sg.inverse(fk.position, orientation=fk.quaternion)
+        solved += bool(ik.converged)
+        stable += bool(ik.converged and ik.stable)
+    print(f"cold IK of stewart-gough at {reached} poses its FK reached: {solved} converge "
+          f"({stable} stable), {time.process_time() - t:.1f} s in all")
     return 0
 
 

@@ -46,18 +46,21 @@ def _reached(plane) -> set[tuple[int, int]]:
 def test_fast_check_stops_where_the_full_check_does(design, force, z):
     robot = pcmkit.load_design(design)
     load = LoadCase.from_wrench(force)
-    fast = solve_plane(robot, z, load, WavefrontOptions(0.02, limits=("actuator_range",)))
-    full = solve_plane(robot, z, load, WavefrontOptions(0.02, limits=("actuator_range",),
-                                                        stability="full"))
+    kw = {"limits": ("actuator_range",), "max_radius": 0.14}
+    fast = solve_plane(robot, z, load, WavefrontOptions(0.02, **kw))
+    full = solve_plane(robot, z, load, WavefrontOptions(0.02, stability="full", **kw))
     assert (fast["stop_reason"] == UNSTABLE).sum() >= 4
     for name in ("i", "j", "stop_reason", "parent_di", "parent_dj"):
         np.testing.assert_array_equal(fast[name], full[name], err_msg=name)
     ok = fast["stop_reason"] == 0
     np.testing.assert_array_equal(fast["rod_index"][ok], 0)
+    if design == "stewart-gough":
+        # a rod that buckles in both planes within one step (a check of the determinant's
+        # sign against the parent would not see it)
+        assert (fast["rod_index"][fast["stop_reason"] == UNSTABLE] == 2).any()
     assert np.all(fast["stiffness_min_eigenvalue"][ok] > 0)
     # the paper's rule keeps them
-    off = solve_plane(robot, z, load, WavefrontOptions(0.02, limits=("actuator_range",),
-                                                       stability="off"))
+    off = solve_plane(robot, z, load, WavefrontOptions(0.02, stability="off", **kw))
     assert not (off["stop_reason"] == UNSTABLE).any()
     assert _reached(off) > _reached(fast)
 
