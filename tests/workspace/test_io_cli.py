@@ -17,6 +17,19 @@ xr = pytest.importorskip("xarray")
 pd = pytest.importorskip("pandas")
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _python_wavefront():
+    """These tests are about the files and the commands: they run the wavefront's reference
+    path (the same maps, tests/workspace/test_compiled_path.py), so that the lowest-versions
+    run (tools/test-lowest) does not compile the compiled wavefront for them."""
+    from pcmkit.analysis import workspace as W
+
+    saved = W._COMPILED
+    W._COMPILED = False
+    yield
+    W._COMPILED = saved
+
+
 @pytest.fixture(scope="module")
 def small():
     robot = pcmkit.load_design("keops-delta")

@@ -232,14 +232,13 @@ class WavefrontOptions:
     stability : str
         How the wavefront checks that an equilibrium is elastically stable (stop reason
         ``unstable``; docs/model.md section 2.6). ``"fast"`` (default): the seed by the full
-        check (``Solution.stability``), every other point against its stable parent: the
-        smallest eigenvalue of its reduced stiffness must stay positive and the determinant
-        sign of each rod's block of the Jacobian must stay the parent's (the index changes
-        only where one of them passes zero), at the cost of a 6 x 6 eigenvalue problem. It
-        misses a rod whose two bending planes buckle within one grid step (a double
-        conjugate point; docs/workspace.md gives a measured case). ``"full"``: the full
-        check at every point (the reference path, ~30 ms a point). ``"off"``: the paper's
-        rule, nothing stops at an unstable point (the eigenvalue is still stored).
+        check (``Solution.stability``), every other point in compiled code by the same
+        criterion on a coarser grid: the reduced stiffness's eigenvalues from the exact
+        Jacobian the measures evaluate anyway, and each rod condensed over the solver's own
+        segments (``pcmkit.analysis.stability.segment_rod_index``). ``"full"``: the full
+        check at every point (the reference path, ~15-30 ms a point). ``"off"``: the paper's
+        rule, nothing stops at an unstable point and the seed is not checked either (the
+        reduced stiffness's eigenvalue is still stored).
     max_bisections : int
         Where the direct warm solve from the parent fails, the step is halved up to this
         many times (sub-steps continued from the last converged one), so that a coarse grid
@@ -401,7 +400,9 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions,
         return "singular_condition", {}, None
     rod_index = np.zeros(robot.n_rods, dtype=np.int8)
     full = None
-    if parent is None or J is None or _full_check(robot, opts):
+    if J is None:
+        k_min = math.nan  # (the reference path computes K_red only for the full check)
+    if opts.stability != "off" and (parent is None or J is None or _full_check(robot, opts)):
         # a seed (or the reference path): the full check decides, the rods with the platform
         # held included (a marginal or undetermined equilibrium is not accepted)
         stab = sol.stability

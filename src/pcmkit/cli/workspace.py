@@ -180,9 +180,9 @@ def add_parsers(subparsers: Any) -> None:
                         f"away (default 0: the centre only, as the paper; {SEED_SEARCH.text})")
     p.add_argument("--stability", choices=STABILITY_CHECKS, default="fast",
                    help="stop at elastically unstable equilibria: fast (default: the "
-                        "reduced stiffness and each rod's Jacobian block against the "
-                        "parent), full (the full check at every point, ~30 ms each), off "
-                        "(the paper's rule)")
+                        "reduced stiffness and the rods condensed on the solver's segments, "
+                        "compiled), full (the full check at every point, ~15-30 ms each), "
+                        "off (the paper's rule: no check)")
     p.add_argument("--max-bisections", type=MAX_BISECTIONS, default=2,
                    help="halve a failed step from the parent up to this many times (2: a "
                         f"20 mm step down to 5 mm; 0: one solve per point; "
