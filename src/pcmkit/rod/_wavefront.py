@@ -263,8 +263,32 @@ def segment_stiffness(Phi, y_a, y_b, S):
 
 
 @njit(**_JIT)
+def _positive_definite(M):
+    """True if the symmetric matrix M has a Cholesky factorisation (every pivot > 0)."""
+    n = M.shape[0]
+    L = np.empty((n, n))
+    for j in range(n):
+        d = M[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return False
+        L[j, j] = np.sqrt(d)
+        for i in range(j + 1, n):
+            v = M[i, j]
+            for k in range(j):
+                v -= L[i, k] * L[j, k]
+            L[i, j] = v / L[j, j]
+    return True
+
+
+@njit(**_JIT)
 def _negatives(M):
-    """Negative eigenvalues of the symmetric matrix M."""
+    """Negative eigenvalues of the symmetric matrix M (a Cholesky factorisation first: the
+    pivots of a stable rod are positive definite, and the eigenvalues are only needed where
+    they are not)."""
+    if _positive_definite(M):
+        return 0
     w = np.empty(M.shape[0])
     symmetric_eigenvalues(M, w)
     c = 0
