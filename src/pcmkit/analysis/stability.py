@@ -26,7 +26,6 @@ base twist removes it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -174,10 +173,7 @@ def stability(robot, sol) -> Stability:
         K_red, rod_index, arcs = _condense(robot, sol)
         note = (f" (from the condensed rods: the solver Jacobian is singular to rounding, "
                 f"{err})")
-    U = np.ones(6)
-    U[3:] = 1.0 / lay.Ls
-    Ks = 0.5 * (K_red + K_red.T) * np.outer(U, U)
-    w = np.linalg.eigvalsh(Ks)
+    w = _scaled_eigenvalues(K_red, lay.Ls)
     lam = float(w[0])
     tol = marginal_tolerance(w)
     index = int(rod_index.sum()) + int(np.count_nonzero(w < -tol))
@@ -234,9 +230,18 @@ def reduced_stiffness(robot, sol) -> NDArray[np.float64]:
     return K
 
 
-def reduced_eigenvalues(J: NDArray, layout) -> tuple[float, float]:
-    """Smallest eigenvalue of the reduced stiffness from an exact Jacobian and the largest
-    magnitude (scaled coordinates, N/m; NaN if a rod's block is singular).
+def _scaled_eigenvalues(K_red: NDArray, Ls: float) -> NDArray[np.float64]:
+    """Eigenvalues (ascending) of the symmetric part of K_red (SI) with rotations times Ls:
+    all in N/m."""
+    U = np.ones(6)
+    U[3:] = 1.0 / Ls
+    return np.linalg.eigvalsh(0.5 * (K_red + K_red.T) * np.outer(U, U))
+
+
+def reduced_eigenvalues(J: NDArray, layout) -> NDArray[np.float64]:
+    """Eigenvalues of the reduced stiffness from an exact Jacobian, as
+    :attr:`Stability.eigenvalues` (scaled coordinates, N/m, ascending; NaN if a rod's block
+    is singular).
 
     The rods' block of J is block diagonal (a rod's tip rows depend on its own unknowns and
     the platform pose only), so each rod is eliminated on its own; the workspace's compiled
@@ -254,8 +259,8 @@ def reduced_eigenvalues(J: NDArray, layout) -> tuple[float, float]:
     >>> from pcmkit.analysis.stability import reduced_eigenvalues
     >>> robot = pcmkit.load_design("keops-delta")
     >>> sol = robot.forward(robot.home_inputs, force=[0, 0, 50])
-    >>> lam, scale = reduced_eigenvalues(_linearize(robot, sol)[0], robot._layout)
-    >>> bool(np.isclose(lam, sol.stability.min_eigenvalue, rtol=1e-6))
+    >>> w = reduced_eigenvalues(_linearize(robot, sol)[0], robot._layout)
+    >>> bool(np.allclose(w, sol.stability.eigenvalues, rtol=1e-6))
     True
     """
     Nz = J.shape[0] - 6
@@ -265,15 +270,11 @@ def reduced_eigenvalues(J: NDArray, layout) -> tuple[float, float]:
             Kr -= J[Nz:Nz + 6, o:o + m] @ np.linalg.solve(J[o:o + m, o:o + m],
                                                           J[o:o + m, Nz:Nz + 6])
         except np.linalg.LinAlgError:
-            return math.nan, math.nan
-    Kr[3:6] *= layout.Ls
-    U = np.ones(6)
-    U[3:] = 1.0 / layout.Ls
-    Ks = 0.5 * (Kr + Kr.T) * np.outer(U, U)
-    if not np.all(np.isfinite(Ks)):
-        return math.nan, math.nan
-    w = np.linalg.eigvalsh(Ks)
-    return float(w[0]), float(max(abs(w[0]), abs(w[-1])))
+            return np.full(6, np.nan)
+    Kr[3:6] *= layout.Ls  # the balance's moment rows are divided by Ls
+    if not np.all(np.isfinite(Kr)):
+        return np.full(6, np.nan)
+    return _scaled_eigenvalues(Kr, layout.Ls)
 
 
 def segment_rod_index(robot, sol, prms: NDArray, Phi: NDArray | None = None

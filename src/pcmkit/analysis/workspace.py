@@ -59,6 +59,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..rod._kernels import CLAMPED
 from ..solution import Solution, SolverState
 from ..solve import NO_HISTORY, _apply, _column_units, _columns
 from . import jacobian as _jac
@@ -104,7 +105,6 @@ SOLVER_STATUSES: tuple[str, ...] = (
 )
 _STATUS = {name: k for k, name in enumerate(SOLVER_STATUSES)}
 _GRID_LIMIT, _OTHER = _CODE["grid_limit"], _STATUS["other"]
-_CLAMPED_JOINT = 1  # pcmkit.rod._kernels.CLAMPED (not imported here: it pulls in numba)
 
 #: How the wavefront checks stability (WavefrontOptions.stability).
 STABILITY_CHECKS: tuple[str, ...] = ("fast", "full", "off")
@@ -390,7 +390,7 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions,
             sing, lin = singularity_and_linearization(robot, sol)
             # the exact Jacobian just evaluated (the per-thread scratch of the measures)
             J = _jac._scratch(robot, _jac._constants(robot)).J
-            k_min, _ = reduced_eigenvalues(J, robot._layout)
+            k_min = float(reduced_eigenvalues(J, robot._layout)[0])
             Phi = None if lin is None else lin.Phi  # the exact evaluation's segment maps
             if lin is not None and handover and _PREDICT:
                 st = sol.state
@@ -805,7 +805,7 @@ def _full_check(robot, opts: WavefrontOptions) -> bool:
     lay = robot._layout
     return opts.stability == "full" or (
         opts.stability == "fast" and bool(np.any(lay.reduced.astype(bool)
-                                                 & (lay.joint == _CLAMPED_JOINT))))
+                                                 & (lay.joint == CLAMPED))))
 
 
 def _stability_parameters(robot) -> NDArray[np.float64]:

@@ -158,18 +158,6 @@ def reduced_eigenvalues(J, nz, z_off, Ls, w):
 
 
 @njit(**_JIT)
-def _matmul(A, B, out):
-    """out = A @ B for small matrices (plain loops: they compile far faster than numba's
-    matrix product)."""
-    for i in range(A.shape[0]):
-        for j in range(B.shape[1]):
-            acc = 0.0
-            for k in range(A.shape[1]):
-                acc += A[i, k] * B[k, j]
-            out[i, j] = acc
-
-
-@njit(**_JIT)
 def symmetric_eigenvalues(M, w):
     """Eigenvalues of the symmetric matrix M (not modified), ascending, into w: cyclic
     Jacobi rotations (small matrices; accurate to rounding relative to the largest)."""
@@ -211,7 +199,7 @@ def symmetric_eigenvalues(M, w):
 
 
 @njit(**_JIT)
-def segment_stiffness(Phi, y_a, y_b, S):
+def stiffness_from_transition(Phi, y_a, y_b, S):
     """The 12 x 12 symmetric stiffness of a segment in its two end poses from its transition
     matrix, into S; as ``pcmkit.rod.stability.stiffness_from_transition`` (same formulas).
     Returns False if the segment's d(end pose)/d(start wrench) is singular."""
@@ -233,16 +221,16 @@ def segment_stiffness(Phi, y_a, y_b, S):
     K.quat_to_rot(y_a[3:7], Ra)
     K.quat_to_rot(y_b[3:7], Rb)
     AiFqq = np.empty((6, 6))
-    _matmul(Ai, Fqq, AiFqq)
+    K._mm(Ai, Fqq, AiFqq)
     tmp = np.empty((6, 6))
     raw = np.empty((12, 12))
-    _matmul(Fww, AiFqq, tmp)
+    K._mm(Fww, AiFqq, tmp)
     for a in range(6):
         for b in range(6):
             raw[a, b] = AiFqq[a, b]
             raw[a, 6 + b] = -Ai[a, b]
             raw[6 + a, b] = Fwq[a, b] - tmp[a, b]
-    _matmul(Fww, Ai, tmp)
+    K._mm(Fww, Ai, tmp)
     for a in range(6):
         for b in range(6):
             raw[6 + a, 6 + b] = tmp[a, b]
@@ -352,7 +340,7 @@ def rod_indices(nodes, tips, Phi_all, seg, prm, sprm, joint, out):
                 for a in range(12):
                     for b in range(13):
                         Phi[a, b] = Phi_all[i, k, a, b]
-            if not segment_stiffness(Phi, nodes[i, k], end, St):
+            if not stiffness_from_transition(Phi, nodes[i, k], end, St):
                 ok = False
                 break
             if k == 0:
@@ -371,8 +359,8 @@ def rod_indices(nodes, tips, Phi_all, seg, prm, sprm, joint, out):
                 for b in range(6):
                     Sab[a, b] = St[a, 6 + b]
                     Sba[a, b] = St[6 + a, b]
-            _matmul(pinv, Sab, X)
-            _matmul(Sba, X, Y)
+            K._mm(pinv, Sab, X)
+            K._mm(Sba, X, Y)
             for a in range(6):
                 for b in range(6):
                     P[a, b] = St[6 + a, 6 + b] - Y[a, b]
