@@ -26,8 +26,8 @@ import os
 import time
 from dataclasses import replace
 
-# one BLAS thread in this process too, as in the worker processes (workspace() sets the same
-# for them): idle OpenBLAS threads otherwise compete with the compiled solver for the cores
+# one BLAS thread in this process too, as in the worker processes (workspace_map() sets the
+# same for them): idle OpenBLAS threads otherwise compete with the compiled solver for the cores
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
@@ -40,7 +40,7 @@ from pcmkit.analysis.workspace import (  # noqa: E402
     LoadCase,
     WavefrontOptions,
     axis_range,
-    workspace,
+    workspace_map,
 )
 
 
@@ -155,9 +155,9 @@ def main() -> None:
     t_axis = time.perf_counter() - t0
     stats: dict = {}
     t1 = time.perf_counter()
-    ds = workspace(robot, z, args.step, limits=limits, max_iterations=args.max_iterations,
-                   max_jacobians=args.max_jacobians, stall_limit=args.stall_limit,
-                   jobs=args.jobs, stats=stats)
+    ds = workspace_map(robot, z, args.step, limits=limits, max_iterations=args.max_iterations,
+                       max_jacobians=args.max_jacobians, stall_limit=args.stall_limit,
+                       jobs=args.jobs, stats=stats)
     wall = time.perf_counter() - t1
     jobs = args.jobs or os.cpu_count()
     reach = int(ds["reachable"].sum())

@@ -72,7 +72,7 @@ def test_api_reference_is_generated_from_the_docstrings(site):
                    "pcmkit.robot.Robot.inverse", "pcmkit.solution.Solution"):
         assert f'id="{anchor}"' in api, anchor
     analysis = (out / "api" / "analysis" / "index.html").read_text()
-    for anchor in ("pcmkit.analysis.workspace.workspace",
+    for anchor in ("pcmkit.analysis.workspace.workspace_map",
                    "pcmkit.analysis.jacobian.sensitivities",
                    "pcmkit.analysis.trajectory.solve_trajectory"):
         assert f'id="{anchor}"' in analysis, anchor

@@ -10,6 +10,7 @@ True
 
 The package follows a one-way data flow: a design file -> a validated, immutable
 :class:`Design` -> a :class:`Robot` (compiled arrays) -> solvers -> :class:`Solution`.
+Every error it raises on purpose is a :class:`PcmkitError`.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from .design import (
     load_design_file,
     save_design,
 )
+from .errors import PcmkitError
 from .solution import RodState, Solution
 
 if TYPE_CHECKING:
@@ -39,6 +41,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Design",
     "DesignError",
+    "PcmkitError",
     "Robot",
     "RodSolution",
     "RodState",
@@ -90,10 +93,10 @@ def load_design(name_or_path, backend: str = "numba", **model_options) -> Robot:
     >>> pcmkit.load_design("keops-delta", steps_per_segment=20).design.model.steps_per_segment
     20
     """
-    from .design import load_design as _load
+    from .design import read_design
     from .robot import Robot
 
-    design = _load(name_or_path)
+    design = read_design(name_or_path)
     if model_options:
         design = design.with_options(**model_options)
     return Robot(design, backend=backend)

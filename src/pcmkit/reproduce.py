@@ -292,7 +292,7 @@ def _figure4(out: Path, settings: ReproduceSettings, rec: Reproduction) -> None:
 def _workspace_run(out: Path, settings: ReproduceSettings, name: str, step: float,
                    loads: Sequence[Any]) -> tuple[Any, str, str]:
     from . import load_design
-    from .analysis.workspace import workspace
+    from .analysis.workspace import workspace_map
     from .io.results import write_netcdf
 
     robot = load_design(name)
@@ -300,14 +300,14 @@ def _workspace_run(out: Path, settings: ReproduceSettings, name: str, step: floa
     z = _planes(robot, settings, step, loads, limits)
     data = f"workspace_{name}.nc"
     store = out / f".{data}.parts"
-    ds = workspace(robot, z, step, load_cases=list(loads), limits=limits,
-                   max_parasitic=math.radians(MAX_PARASITIC_DEG), jobs=settings.jobs,
-                   store=store, fresh=True)
+    ds = workspace_map(robot, z, step, load_cases=list(loads), limits=limits,
+                       max_parasitic=math.radians(MAX_PARASITIC_DEG), jobs=settings.jobs,
+                       store=store, fresh=True)
     write_netcdf(ds, out / data)
     _remove_tree(store)
     zs = "; ".join(f"{case}: {', '.join(f'{v:.3f}' for v in heights)}"
                    for case, heights in z.items())
-    source = (f"`pcmkit.analysis.workspace.workspace(robot, z, step={step:g}, "
+    source = (f"`pcmkit.analysis.workspace.workspace_map(robot, z, step={step:g}, "
               f"load_cases=..., limits=('actuator_range',))` with each load case's planes "
               f"from `plane_heights` (z = {zs} m)")
     return ds, data, source

@@ -210,11 +210,11 @@ def test_experiment_overlays_and_error_table(page, tmp_path, artifacts):
 def test_workspace_file_renders(page, tmp_path, artifacts):
     pytest.importorskip("xarray")
     import pcmkit
-    from pcmkit.analysis.workspace import workspace
+    from pcmkit.analysis.workspace import workspace_map
     from pcmkit.io.results import write_netcdf
 
-    ds = workspace(pcmkit.load_design("keops-delta"), z=[0.44, 0.46], step=0.02,
-                   max_radius=0.04)
+    ds = workspace_map(pcmkit.load_design("keops-delta"), z=[0.44, 0.46], step=0.02,
+                       max_radius=0.04)
     path = tmp_path / "ws.nc"
     write_netcdf(ds, path)
     page.click("text=workspace")

@@ -57,7 +57,7 @@ def no_solve(monkeypatch):
         raise AssertionError("the computation started")
 
     monkeypatch.setattr(tr, "solve_trajectory", refuse)
-    monkeypatch.setattr(ws, "workspace", refuse)
+    monkeypatch.setattr(ws, "workspace_map", refuse)
     monkeypatch.setattr(ws, "axis_range", refuse)
     monkeypatch.setattr(ws, "plane_heights", refuse)
 
@@ -161,8 +161,8 @@ def _store_with_planes(tmp_path):
     store = out.with_name(out.name + ".parts")
     argv = ["workspace", "--z", "0.44:0.46:2", "--step", "0.04", "--max-radius", "0.05",
             "--limits", "actuator_range", "--jobs", "1", "--no-progress", "--out", str(out)]
-    ws.workspace(robot, [0.44, 0.46], 0.04, limits=("actuator_range",), max_radius=0.05,
-                 jobs=1, store=store)
+    ws.workspace_map(robot, [0.44, 0.46], 0.04, limits=("actuator_range",), max_radius=0.05,
+                     jobs=1, store=store)
     return out, store, argv
 
 

@@ -46,11 +46,16 @@ def test_every_module_of_the_package_is_checked():
     assert modules == set(ALLOWED)
 
 
-def test_the_shared_module_imports_nothing_of_pcmkit():
+def test_the_shared_module_imports_nothing_of_pcmkit_but_the_base_exception():
     tree = ast.parse((CLI / "args.py").read_text())
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
+            if (node.level, node.module) == (2, "errors"):  # pcmkit.errors, a leaf module
+                continue
             assert node.level == 0 and not (node.module or "").startswith("pcmkit")
+    errors = ast.parse((CLI.parent / "errors.py").read_text())
+    assert not [node for node in ast.walk(errors)
+                if isinstance(node, ast.ImportFrom) and node.module != "__future__"]
 
 
 @pytest.mark.parametrize(("old", "new"), [

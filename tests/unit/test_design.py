@@ -24,9 +24,9 @@ from pcmkit.design import (
     builtin_designs,
     design_to_toml,
     load_builtin,
-    load_design,
     load_design_file,
     loads_design,
+    read_design,
     save_design,
 )
 
@@ -86,7 +86,7 @@ def test_every_builtin_loads(name):
     assert design.n_rods == 6
     assert design.notes.strip(), "every builtin must say what is published and what is assumed"
     assert "ssumed" in design.notes
-    assert load_design(name) == design
+    assert read_design(name) == design
     if name == "stewart-gough":
         assert design.n_inputs == 6 and design.principal == "pose"
     else:
@@ -283,7 +283,7 @@ def test_round_trip(tmp_path, name):
     again = load_design_file(path)
     assert again == design
     assert again.source == str(path)
-    assert load_design(str(path)) == design
+    assert read_design(str(path)) == design
     # a second save gives the same text (stable output); no temporary files left behind
     save_design(again, tmp_path / "second.toml")
     body = design_to_toml(design).split("\n", 3)[3]  # drop the header naming the source
@@ -505,7 +505,7 @@ def test_other_file_errors(tmp_path):
     with pytest.raises(DesignError, match="missing.toml: file not found"):
         load_design_file(tmp_path / "missing.toml")
     with pytest.raises(DesignError) as info:
-        load_design("no-such-design")
+        read_design("no-such-design")
     for name in EXPECTED_BUILTINS:
         assert name in str(info.value)
     with pytest.raises(DesignError, match="keops-delta"):

@@ -91,7 +91,7 @@ def stubs(monkeypatch):
     def accept(*args, **kwargs):
         raise Accepted
 
-    for module, name in [(tr, "solve_trajectory"), (ws, "workspace"), (ws, "axis_range"),
+    for module, name in [(tr, "solve_trajectory"), (ws, "workspace_map"), (ws, "axis_range"),
                          (compare, "compare_orientation"), (pcmkit, "solve_rod"),
                          (paths, "write_path_csv")]:
         monkeypatch.setattr(module, name, accept)

@@ -10,7 +10,7 @@ import pytest
 import pcmkit
 from pcmkit.analysis import workspace as W
 from pcmkit.analysis.jacobian import sensitivities, singularity_and_linearization
-from pcmkit.analysis.workspace import LoadCase, WavefrontOptions, solve_plane, workspace
+from pcmkit.analysis.workspace import LoadCase, WavefrontOptions, solve_plane, workspace_map
 
 pytest.importorskip("xarray")
 
@@ -146,9 +146,9 @@ def test_fast_path_matches_the_reference_path(keops, monkeypatch):
     solve's own Jacobian): the solutions agree to the solver's tolerance (residual 1e-9,
     cond ~300: states to ~1e-7, the parasitic angle to ~5e-9 rad absolute)."""
     kw = {"limits": ("actuator_range",), "max_radius": 0.06}
-    fast = workspace(keops, [0.44, 0.46], 0.02, **kw)
+    fast = workspace_map(keops, [0.44, 0.46], 0.02, **kw)
     monkeypatch.setattr(W, "_REFERENCE_PATH", True)
-    ref = workspace(keops, [0.44, 0.46], 0.02, **kw)
+    ref = workspace_map(keops, [0.44, 0.46], 0.02, **kw)
     np.testing.assert_array_equal(fast["stop_reason"].values, ref["stop_reason"].values)
     for name in ("inputs", "JT_singular_values", "ik_condition_number",
                  "fk_condition_number", "max_strain", "parasitic_angle"):
@@ -159,7 +159,7 @@ def test_fast_path_matches_the_reference_path(keops, monkeypatch):
 
 def test_run_statistics_split_the_time(keops):
     stats: dict = {}
-    workspace(keops, [0.46], 0.04, limits=("actuator_range",), max_radius=0.05, stats=stats)
+    workspace_map(keops, [0.46], 0.04, limits=("actuator_range",), max_radius=0.05, stats=stats)
     assert stats["points"] == 5
     assert 0 < stats["seconds_solve"] < stats["seconds_points"]
     # one fresh Jacobian per converged point for its measures, plus the solver's own

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import pcmkit
-from pcmkit.analysis.workspace import workspace, workspace_summary
+from pcmkit.analysis.workspace import workspace_map, workspace_summary
 from pcmkit.cli.workspace import main
 from pcmkit.io.results import points_table, read_netcdf, write_netcdf, write_points
 
@@ -33,8 +33,8 @@ def _python_wavefront():
 @pytest.fixture(scope="module")
 def small():
     robot = pcmkit.load_design("keops-delta")
-    return workspace(robot, [0.44, 0.46], 0.02, force=[0, 0, 10], limits=("actuator_range",),
-                     max_radius=0.06)
+    return workspace_map(robot, [0.44, 0.46], 0.02, force=[0, 0, 10], limits=("actuator_range",),
+                         max_radius=0.06)
 
 
 def test_dataset_layout(small):
@@ -207,7 +207,7 @@ def test_load_case_figure():
     from pcmkit.plot.workspace import plot_load_cases
 
     robot = pcmkit.load_design("keops-delta")
-    ds = workspace(robot, [0.46], 0.02, load_cases=PAPER_LOAD_CASES[:3], max_radius=0.03,
-                   seed_search=0.0)
+    ds = workspace_map(robot, [0.46], 0.02, load_cases=PAPER_LOAD_CASES[:3], max_radius=0.03,
+                       seed_search=0.0)
     fig = plot_load_cases(ds)
     assert len([ax for ax in fig.axes if ax.name == "3d"]) == 2   # Fz10 and Fz50

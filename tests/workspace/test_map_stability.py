@@ -171,13 +171,13 @@ def test_lateral_load_plane_is_seeded_from_the_loaded_home_pose():
 def test_workspace_with_planes_per_load_case():
     robot = pcmkit.load_design("keops-delta")
     cases = [LoadCase("no_load"), LoadCase("Fz10", (0.0, 0.0, 10.0))]
-    ds = W.workspace(robot, {"no_load": [0.46], "Fz10": [0.44, 0.46]}, 0.04, load_cases=cases,
-                     max_radius=0.05)
+    ds = W.workspace_map(robot, {"no_load": [0.46], "Fz10": [0.44, 0.46]}, 0.04, load_cases=cases,
+                         max_radius=0.05)
     np.testing.assert_array_equal(ds["z"].values, [0.44, 0.46])
     np.testing.assert_array_equal(ds["plane_computed"].values, [[False, True], [True, True]])
     assert not ds["reachable"].sel(load_case="no_load", z=0.44).any()
     assert ds["reachable"].sel(load_case="Fz10", z=0.44).any()
     with pytest.raises(ValueError, match="z: heights per load case must name the load cases"):
-        W.workspace(robot, {"no_load": [0.46]}, 0.04, load_cases=cases, max_radius=0.05)
+        W.workspace_map(robot, {"no_load": [0.46]}, 0.04, load_cases=cases, max_radius=0.05)
     with pytest.raises(ValueError, match="z: heights per load case need load_cases"):
-        W.workspace(robot, {"no_load": [0.46]}, 0.04, max_radius=0.05)
+        W.workspace_map(robot, {"no_load": [0.46]}, 0.04, max_radius=0.05)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import pcmkit
-from pcmkit.analysis.workspace import LoadCase, workspace, workspace_summary
+from pcmkit.analysis.workspace import LoadCase, workspace_map, workspace_summary
 
 pytest.importorskip("xarray")
 
@@ -34,8 +34,8 @@ GRIDS = {
 def summary(request):
     name = request.param
     z, step, radius = GRIDS[name]
-    ds = workspace(pcmkit.load_design(name), z, step, load_cases=CASES,
-                   limits=("actuator_range",), max_radius=radius, jobs=2)
+    ds = workspace_map(pcmkit.load_design(name), z, step, load_cases=CASES,
+                       limits=("actuator_range",), max_radius=radius, jobs=2)
     rows = {r["load_case"]: r for r in workspace_summary(ds)}
     return name, step, rows
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import pcmkit
-from pcmkit.analysis.workspace import PAPER_LOAD_CASES, workspace
+from pcmkit.analysis.workspace import PAPER_LOAD_CASES, workspace_map
 from pcmkit.io.results import StoreMismatchError, read_netcdf
 
 xr = pytest.importorskip("xarray")
@@ -33,7 +33,7 @@ def keops():
 @pytest.fixture(scope="module")
 def reference(keops):
     """The uninterrupted result, computed in this process."""
-    return workspace(keops, Z, 0.01, force=[0, 0, 10], limits=("actuator_range",))
+    return workspace_map(keops, Z, 0.01, force=[0, 0, 10], limits=("actuator_range",))
 
 
 def _planes(directory):
@@ -76,13 +76,13 @@ def test_resume_after_kill_reproduces_the_result(tmp_path, reference):
 def test_store_resumes_in_process(tmp_path, keops, reference):
     store = tmp_path / "parts"
     stats: dict = {}
-    first = workspace(keops, Z[:2], 0.01, force=[0, 0, 10], limits=("actuator_range",),
-                      store=store, stats=stats)
+    first = workspace_map(keops, Z[:2], 0.01, force=[0, 0, 10], limits=("actuator_range",),
+                          store=store, stats=stats)
     assert stats["planes_computed"] == 2 and stats["planes_resumed"] == 0
     assert len(_planes(store)) == 2
     again: dict = {}
-    second = workspace(keops, Z[:2], 0.01, force=[0, 0, 10], limits=("actuator_range",),
-                       store=store, stats=again)
+    second = workspace_map(keops, Z[:2], 0.01, force=[0, 0, 10], limits=("actuator_range",),
+                           store=store, stats=again)
     assert again["planes_computed"] == 0 and again["planes_resumed"] == 2
     xr.testing.assert_identical(first, second)
     # the same planes as in the 5-plane run (whose x, y grid may be wider)
@@ -93,17 +93,17 @@ def test_store_resumes_in_process(tmp_path, keops, reference):
 
 def test_store_of_another_run_is_refused(tmp_path, keops):
     store = tmp_path / "parts"
-    workspace(keops, [0.46], 0.02, max_radius=0.03, store=store)
+    workspace_map(keops, [0.46], 0.02, max_radius=0.03, store=store)
     with pytest.raises(StoreMismatchError):
-        workspace(keops, [0.46], 0.02, max_radius=0.05, store=store)
-    ds = workspace(keops, [0.46], 0.02, max_radius=0.05, store=store, fresh=True)
+        workspace_map(keops, [0.46], 0.02, max_radius=0.05, store=store)
+    ds = workspace_map(keops, [0.46], 0.02, max_radius=0.05, store=store, fresh=True)
     assert int(ds["reachable"].sum()) > 0
 
 
 def test_worker_processes_match_one_process(keops):
     cases = PAPER_LOAD_CASES[:2]
-    one = workspace(keops, [0.42, 0.46], 0.02, load_cases=cases, jobs=1, max_radius=0.06)
-    two = workspace(keops, [0.42, 0.46], 0.02, load_cases=cases, jobs=2, max_radius=0.06)
+    one = workspace_map(keops, [0.42, 0.46], 0.02, load_cases=cases, jobs=1, max_radius=0.06)
+    two = workspace_map(keops, [0.42, 0.46], 0.02, load_cases=cases, jobs=2, max_radius=0.06)
     xr.testing.assert_identical(one, two)
     assert one.sizes["load_case"] == 2
     assert np.array_equal(one["force"].values, [[0, 0, 0], [0, 0, 10]])

@@ -16,7 +16,7 @@ from pcmkit.analysis.workspace import (
     WavefrontOptions,
     axis_range,
     solve_plane,
-    workspace,
+    workspace_map,
     workspace_summary,
 )
 
@@ -33,7 +33,7 @@ def keops():
 @pytest.fixture(scope="module")
 def keops_fz50(keops):
     """The home plane of keops-delta under Fz = 50 N, 10 mm grid, actuator limits only."""
-    return workspace(keops, [0.46], 0.01, force=[0, 0, 50], limits=("actuator_range",))
+    return workspace_map(keops, [0.46], 0.01, force=[0, 0, 50], limits=("actuator_range",))
 
 
 @pytest.mark.parametrize("name", ["keops-delta", "rotational-delta", "vertical-delta",
@@ -43,8 +43,8 @@ def test_axis_parasitic_angle_vanishes_under_vertical_loads(name):
     z0 = float(robot.home_solution().position[2])
     cases = [LoadCase.from_wrench([0, 0, f]) for f in (0.0, 10.0, 50.0)]
     # max_radius below one step: only the centre of each plane is solved
-    ds = workspace(robot, [z0 - 0.02, z0], 0.02, load_cases=cases, max_radius=0.01,
-                   limits=("actuator_range",))
+    ds = workspace_map(robot, [z0 - 0.02, z0], 0.02, load_cases=cases, max_radius=0.01,
+                       limits=("actuator_range",))
     centre = ds.sel(x=0.0, y=0.0)
     assert bool(centre["reachable"].all()), centre["stop_reason"].values
     assert float(np.degrees(centre["parasitic_angle"]).max()) < 1e-6
@@ -125,7 +125,7 @@ def test_design_limits_stop_the_front(keops):
     # along the home rods); with 15 deg the tilt stops the front
     strict = pcmkit.Robot(dataclasses.replace(keops.design, rods=tuple(
         dataclasses.replace(r, tilt_limit=math.radians(15.0)) for r in keops.design.rods)))
-    ds = workspace(strict, [0.46], 0.02)   # all limits: actuator range, joint tilt, strain
+    ds = workspace_map(strict, [0.46], 0.02)   # all limits: actuator range, joint tilt, strain
     plane = ds.isel(z=0)
     reach = plane["reachable"].values
     assert (plane["stop_reason"].values == CODE["joint_tilt"]).any()
@@ -135,15 +135,15 @@ def test_design_limits_stop_the_front(keops):
     inputs = plane["inputs"].values[reach]
     assert np.all(inputs >= lim[:, 0]) and np.all(inputs <= lim[:, 1])
     # the actuator-only map is larger and contains it
-    wide = workspace(keops, [0.46], 0.02, limits=("actuator_range",)).isel(z=0)
+    wide = workspace_map(keops, [0.46], 0.02, limits=("actuator_range",)).isel(z=0)
     both = wide["reachable"].reindex_like(plane["reachable"], fill_value=False).values
     assert np.all(both[reach])
     assert int(wide["reachable"].sum()) > int(reach.sum())
 
 
 def test_parasitic_flag_does_not_stop_the_front(keops):
-    ds = workspace(keops, [0.46], 0.02, limits=("actuator_range",),
-                   max_parasitic=math.radians(1.0))
+    ds = workspace_map(keops, [0.46], 0.02, limits=("actuator_range",),
+                       max_parasitic=math.radians(1.0))
     plane = ds.isel(z=0)
     par = np.degrees(plane["parasitic_angle"].values)
     reach = plane["reachable"].values
@@ -174,11 +174,11 @@ def test_options_are_checked(kwargs, name):
 
 def test_bad_arguments(keops):
     with pytest.raises(ValueError, match="z"):
-        workspace(keops, [], 0.01)
+        workspace_map(keops, [], 0.01)
     with pytest.raises(ValueError, match="force"):
-        workspace(keops, [0.46], 0.01, force=[0, 0, 50], load_cases=[LoadCase("a")])
+        workspace_map(keops, [0.46], 0.01, force=[0, 0, 50], load_cases=[LoadCase("a")])
     with pytest.raises(ValueError, match="orientation"):
-        workspace(keops, [0.46], 0.01, orientation=[1, 0, 0, 0])
+        workspace_map(keops, [0.46], 0.01, orientation=[1, 0, 0, 0])
 
 
 def test_seed_candidates_start_at_the_centre():
@@ -216,7 +216,7 @@ def test_axis_range_finds_the_reachable_heights(keops):
 
 def test_pose_designs_map_a_constant_orientation():
     robot = pcmkit.load_design("stewart-gough")
-    ds = workspace(robot, [0.48], 0.01, max_radius=0.015)
+    ds = workspace_map(robot, [0.48], 0.01, max_radius=0.015)
     assert int(ds["reachable"].sum()) == 9                 # the 3 x 3 block within 15 mm
     assert float(ds["parasitic_angle"].max()) < 1e-9      # the orientation is prescribed
     assert list(ds.attrs["orientation"]) == [1.0, 0.0, 0.0, 0.0]

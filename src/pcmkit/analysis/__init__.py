@@ -1,10 +1,14 @@
 """Analyses on top of solutions: sensitivities (Jacobians, compliance, singularities), ...
 
-Also trajectories along paths and the model-vs-IMU comparison:
+Also trajectories along paths, workspace maps and the model-vs-IMU comparison:
 
->>> from pcmkit.analysis import compare_orientation, solve_trajectory
->>> callable(solve_trajectory) and callable(compare_orientation)
+>>> from pcmkit.analysis import compare_orientation, solve_trajectory, workspace_map
+>>> callable(solve_trajectory) and callable(compare_orientation) and callable(workspace_map)
 True
+
+``pcmkit.analysis.workspace`` is the module of the workspace search; its map function, once
+``pcmkit.analysis.workspace.workspace``, is :func:`~pcmkit.analysis.workspace.workspace_map`
+(the old name still works but warns).
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ if TYPE_CHECKING:
         axis_range,
         solve_plane,
         summary_table,
+        workspace_map,
         workspace_summary,
     )
 
@@ -49,7 +54,7 @@ __all__ += ["LimitViolation", "PointFailure", "Trajectory", "check_limits", "cir
             "point_to_point", "solve_trajectory", "time_scale_for_limits", "waypoints",
             "workspace_centre"]
 __all__ += ["PAPER_LOAD_CASES", "STOP_REASONS", "LoadCase", "WavefrontOptions", "axis_range",
-            "solve_plane", "summary_table", "workspace_summary"]
+            "solve_plane", "summary_table", "workspace_map", "workspace_summary"]
 
 # Each name's module: the analyses import the compiled kernels (numba), so they load on first
 # use and the command-line parser (which imports pcmkit.analysis.cli) starts without numba.
@@ -63,7 +68,8 @@ _LAZY = {name: module for module, names in (
                      "line", "point_to_point", "solve_trajectory", "time_scale_for_limits",
                      "waypoints", "workspace_centre")),
     (".workspace", ("PAPER_LOAD_CASES", "STOP_REASONS", "LoadCase", "WavefrontOptions",
-                    "axis_range", "solve_plane", "summary_table", "workspace_summary")),
+                    "axis_range", "solve_plane", "summary_table", "workspace_map",
+                    "workspace_summary")),
 ) for name in names}
 
 
@@ -88,6 +94,3 @@ def __getattr__(name: str) -> Any:
         return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-
-# the wavefront itself: pcmkit.analysis.workspace.workspace (not re-exported here, so that
-# the name pcmkit.analysis.workspace keeps meaning the module)

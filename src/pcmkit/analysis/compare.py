@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import PcmkitError
 from ..io.imu import ImuLog
 
 if TYPE_CHECKING:
@@ -63,7 +64,7 @@ _X_PI = np.array([0.0, 1.0, 0.0, 0.0])  # 180 deg about x
 _NED_FROM_ENU = np.array([0.0, math.sqrt(0.5), math.sqrt(0.5), 0.0])  # x<->y, z -> -z
 
 
-class ComparisonError(ValueError):
+class ComparisonError(PcmkitError, ValueError):
     """The comparison is impossible (no overlap, no home samples, ...); the message says why."""
 
 

@@ -31,16 +31,16 @@ Points with a parasitic angle above ``max_parasitic`` are *not* stopped: they ar
 (``within_parasitic_limit`` false), so the actuator-limited view (the paper's Figures 6a, 7a)
 and the parasitic-limited view (6b, 7b) come from one run.
 
-Planes are independent: :func:`workspace` runs them in worker processes and, given a
+Planes are independent: :func:`workspace_map` runs them in worker processes and, given a
 ``store`` directory, writes every finished plane there as it goes, so an interrupted run
 resumes from the planes already written and ends with exactly the same Dataset.
 
 Examples
 --------
 >>> import pcmkit
->>> from pcmkit.analysis.workspace import workspace
+>>> from pcmkit.analysis.workspace import workspace_map
 >>> robot = pcmkit.load_design("keops-delta")
->>> ds = workspace(robot, z=[0.46], step=0.04, limits=["actuator_range"], max_radius=0.05)
+>>> ds = workspace_map(robot, z=[0.46], step=0.04, limits=["actuator_range"], max_radius=0.05)
 >>> int(ds["reachable"].sum()), float(ds["parasitic_angle"].sel(x=0, y=0, z=0.46)) < 1e-8
 (5, True)
 """
@@ -78,7 +78,7 @@ __all__ = [
     "plane_heights",
     "solve_plane",
     "summary_table",
-    "workspace",
+    "workspace_map",
     "workspace_summary",
 ]
 
@@ -1266,7 +1266,7 @@ def _task_key(c: int, k: int) -> str:
     return f"case{c:02d}_plane{k:04d}"
 
 
-def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
+def workspace_map(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
               moment: ArrayLike | None = None, *, load_cases: Sequence[LoadCase] | None = None,
               max_parasitic: float = math.radians(10.0), limits: Sequence[str] = LIMITS,
               max_condition: float = 1e12, jt_drop_ratio: float = 0.5,
@@ -1322,7 +1322,7 @@ def workspace(robot, z: ArrayLike, step: float, force: ArrayLike | None = None,
     --------
     >>> import pcmkit
     >>> robot = pcmkit.load_design("keops-delta")
-    >>> ds = workspace(robot, [0.44, 0.46], 0.04, force=[0, 0, 10], max_radius=0.05)
+    >>> ds = workspace_map(robot, [0.44, 0.46], 0.04, force=[0, 0, 10], max_radius=0.05)
     >>> ds["reachable"].dims, int(ds["reachable"].sum())
     (('z', 'y', 'x'), 10)
     """
@@ -1781,9 +1781,9 @@ def workspace_summary(ds: Any, max_parasitic_deg: float | None = None,
     Examples
     --------
     >>> import pcmkit
-    >>> from pcmkit.analysis.workspace import workspace
-    >>> ds = workspace(pcmkit.load_design("keops-delta"), [0.46], 0.04,
-    ...                limits=["actuator_range"], max_radius=0.05)
+    >>> from pcmkit.analysis.workspace import workspace_map
+    >>> ds = workspace_map(pcmkit.load_design("keops-delta"), [0.46], 0.04,
+    ...                    limits=["actuator_range"], max_radius=0.05)
     >>> row = workspace_summary(ds)[0]
     >>> row["points"], row["low_zone_connected"], round(row["volume_reachable"] * 1e6, 1)
     (5, True, 320.0)
@@ -1877,3 +1877,21 @@ def summary_table(rows: Sequence[Mapping[str, Any]]) -> str:
             f"{r['central_parasitic_deg_mean']:>7.3f} {r['parasitic_deg_max']:>6.2f}")
     return "\n".join(lines)
 
+
+def __getattr__(name: str) -> Any:
+    """``workspace``, the old name of :func:`workspace_map` (it was this module's name too).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from pcmkit.analysis import workspace as W
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     W.workspace is W.workspace_map
+    True
+    >>> caught[0].category.__name__
+    'DeprecationWarning'
+    """
+    from .._deprecation import renamed_attribute
+
+    return renamed_attribute(__name__, name, {"workspace": workspace_map})

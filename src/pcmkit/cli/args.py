@@ -20,6 +20,8 @@ import math
 import re
 from collections.abc import Iterable
 
+from ..errors import PcmkitError
+
 __all__ = [
     "DEFAULT_DESIGN",
     "NEGATIVE_VALUE",
@@ -88,11 +90,11 @@ VECTOR_BOUNDS = {
 }
 
 
-class UsageError(Exception):
+class UsageError(PcmkitError):
     """A bad command-line argument or design; the CLI prints it and exits with status 2."""
 
 
-class NumberError(ValueError):
+class NumberError(PcmkitError, ValueError):
     """A text that is not the number asked for; ``reason`` says why.
 
     Attributes

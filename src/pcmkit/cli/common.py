@@ -14,8 +14,8 @@ from typing import Any
 
 from .args import UsageError, one_line
 
-__all__ = ["call_api", "check_design_name", "jsonable", "load_design", "load_robot",
-           "print_json"]
+__all__ = ["call_api", "check_design_name", "jsonable", "load_robot", "print_json",
+           "read_design"]
 
 
 def check_design_name(name_or_path: str) -> None:
@@ -44,10 +44,10 @@ def load_robot(name_or_path: str) -> Any:
         raise UsageError(one_line(str(exc))) from None
 
 
-def load_design(name_or_path: str) -> Any:
-    """Load and validate a Design without building a Robot (so numba is not imported)."""
+def read_design(name_or_path: str) -> Any:
+    """Read and validate a Design without building a Robot (so numba is not imported)."""
     from ..design import DesignError
-    from ..design import load_design as read
+    from ..design import read_design as read
 
     check_design_name(name_or_path)
     try:

@@ -26,7 +26,7 @@ from .args import (
     one_line,
     parse_numbers,
 )
-from .common import call_api, load_design, load_robot, print_json
+from .common import call_api, load_robot, print_json, read_design
 
 __all__ = ["FIGURE_SUFFIXES", "ROD_LENGTH", "ROD_POISSON", "ROD_RADIUS", "ROD_STEPS",
            "ROD_YOUNGS", "add_parsers", "add_rod_parser"]
@@ -216,7 +216,7 @@ def _cmd_designs(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    design = load_design(args.design)
+    design = read_design(args.design)
     summary = _design_summary(design)
     if args.json:
         print_json(summary)

@@ -349,7 +349,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 
         def run_workspace(*a: Any, **kw: Any) -> Any:
             try:
-                return ws.workspace(*a, **kw)
+                return ws.workspace_map(*a, **kw)
             except StoreMismatchError as exc:  # a ValueError: keep it from _api's naming
                 raise UsageError(f"--out: {exc}; pass --fresh to discard them") from None
 

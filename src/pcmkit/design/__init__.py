@@ -1,17 +1,21 @@
 """Robot designs: validated immutable descriptions, TOML files, and the built-in designs.
 
->>> from pcmkit.design import load_design
->>> load_design("keops-delta").n_rods
+>>> from pcmkit.design import read_design
+>>> read_design("keops-delta").n_rods
 6
+
+``read_design`` was called ``load_design``: the old name still works but warns (it is not the
+:func:`pcmkit.load_design` that builds a Robot).
 """
 
 from .io import (
     builtin_designs,
     design_to_toml,
     load_builtin,
-    load_design,
+    load_design,  # noqa: F401 - the deprecated name of read_design, kept importable
     load_design_file,
     loads_design,
+    read_design,
     save_design,
 )
 from .schema import (
@@ -38,7 +42,7 @@ __all__ = [
     "RodFeed",
     "ModelOptions",
     "DesignError",
-    "load_design",
+    "read_design",
     "load_design_file",
     "loads_design",
     "load_builtin",

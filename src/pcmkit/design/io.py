@@ -81,6 +81,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, ValidationError
 
+from .._deprecation import warn_renamed
 from .._files import publish
 from .schema import (
     IDENTITY_QUATERNION,
@@ -103,7 +104,7 @@ __all__ = [
     "load_design_file",
     "loads_design",
     "load_builtin",
-    "load_design",
+    "read_design",
     "builtin_designs",
     "design_to_toml",
     "save_design",
@@ -1289,8 +1290,11 @@ def load_builtin(name: str) -> Design:
     return loads_design(text, f"builtin:{key}")
 
 
-def load_design(name_or_path: str | os.PathLike[str]) -> Design:
-    """Load a built-in design by name, or a design file by path.
+def read_design(name_or_path: str | os.PathLike[str]) -> Design:
+    """Read a built-in design by name, or a design file by path, as a :class:`Design`.
+
+    (:func:`pcmkit.load_design` reads it too and builds the :class:`~pcmkit.Robot`.) This
+    function was called ``load_design``; that name still works but warns.
 
     Parameters
     ----------
@@ -1309,10 +1313,10 @@ def load_design(name_or_path: str | os.PathLike[str]) -> Design:
 
     Examples
     --------
-    >>> load_design("keops-delta").name
+    >>> read_design("keops-delta").name
     'keops-delta'
     >>> try:
-    ...     load_design("no-such-robot")
+    ...     read_design("no-such-robot")
     ... except DesignError as err:
     ...     print(str(err).split(";")[0])
     no-such-robot: no builtin design or file of that name
@@ -1338,6 +1342,34 @@ def load_design(name_or_path: str | os.PathLike[str]) -> Design:
                 ],
             )
     return load_design_file(name_or_path)
+
+
+def load_design(name_or_path: str | os.PathLike[str]) -> Design:
+    """Deprecated name of :func:`read_design`: warns (:class:`DeprecationWarning`), then reads.
+
+    Renamed because :func:`pcmkit.load_design` of the same name returns a Robot.
+
+    Parameters
+    ----------
+    name_or_path : str or path-like
+        As for :func:`read_design`.
+
+    Returns
+    -------
+    Design
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     load_design("keops-delta") == read_design("keops-delta")
+    True
+    >>> caught[0].category.__name__
+    'DeprecationWarning'
+    """
+    warn_renamed("pcmkit.design.load_design", "pcmkit.design.read_design")
+    return read_design(name_or_path)
 
 
 # ----------------------------------------------------------------------------------------------

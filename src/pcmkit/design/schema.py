@@ -27,6 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import PcmkitError
+
 __all__ = [
     "DesignError",
     "Material",
@@ -69,7 +71,7 @@ _PYTHON_SOURCE = "<python>"
 _MODEL_LIMITS = {"segments": (1, 64), "steps_per_segment": (1, 10000)}
 
 
-class DesignError(ValueError):
+class DesignError(PcmkitError, ValueError):
     """A design (file or Python object) is invalid.
 
     The message has one line per problem, ``"<source>: <field path>: <problem>"``, where

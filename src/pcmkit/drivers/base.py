@@ -54,6 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._files import publish
+from ..errors import PcmkitError
 from .setpoints import SetPoints
 
 if TYPE_CHECKING:
@@ -118,7 +119,7 @@ DEFAULT_MAX_LAG_S = 1.0
 # ---------------------------------------------------------------------------------------------
 
 
-class DriverError(RuntimeError):
+class DriverError(PcmkitError, RuntimeError):
     """A driver could not do what it was asked; nothing is retried behind your back.
 
     Parameters

@@ -35,6 +35,7 @@ import numpy as np
 from dash import ALL, Input, Output, State, ctx, dcc, html, no_update
 
 import pcmkit
+from pcmkit.errors import PcmkitError
 from pcmkit.rotations import (
     matrix_from_quaternion,
     matrix_from_rotation_vector,
@@ -90,7 +91,7 @@ def _decode_upload(contents: str, filename: str = "upload") -> str:
                          "upload the TOML text file") from None
 
 
-class UploadError(Exception):
+class UploadError(PcmkitError):
     """An uploaded file could not be read; the message names the file as uploaded."""
 
 

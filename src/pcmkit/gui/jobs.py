@@ -28,11 +28,11 @@ def _workspace_child(design: Any, kwargs: dict[str, Any], out: Any) -> None:
     """Child process: solve the workspace, report progress and the Dataset on ``out``."""
     try:
         import pcmkit
-        from pcmkit.analysis.workspace import workspace
+        from pcmkit.analysis.workspace import workspace_map
 
         robot = pcmkit.Robot(design)
-        ds = workspace(robot, progress=lambda done, total: out.put(("progress", done, total)),
-                       jobs=1, **kwargs)
+        ds = workspace_map(robot, progress=lambda done, total: out.put(("progress", done, total)),
+                           jobs=1, **kwargs)
         out.put(("done", ds.load()))
     except BaseException as exc:  # noqa: BLE001 - reported to the page
         out.put(("failed", f"{type(exc).__name__}: {exc}"))
@@ -48,7 +48,7 @@ class WorkspaceJob:
     label : str
         What the page calls it (e.g. the design's name).
     **kwargs
-        Passed to :func:`pcmkit.analysis.workspace.workspace` (``z``, ``step``, ``force``,
+        Passed to :func:`pcmkit.analysis.workspace.workspace_map` (``z``, ``step``, ``force``,
         ``moment``, ``max_radius``, ...).
 
     Attributes

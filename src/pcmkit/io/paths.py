@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._files import publish
+from ..errors import PcmkitError
 
 __all__ = [
     "FileFormatError",
@@ -71,7 +72,7 @@ _LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _COLUMN = re.compile(r"^(?P<name>t|x|y|z|rho_(?P<index>\d+))(?:_(?P<unit>[A-Za-z]+))?$")
 
 
-class FileFormatError(ValueError):
+class FileFormatError(PcmkitError, ValueError):
     """A bad input file: the message is one line naming the file, line and column.
 
     Attributes

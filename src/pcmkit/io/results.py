@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._files import publish
+from ..errors import PcmkitError
 
 __all__ = [
     "PlaneStore",
@@ -154,7 +155,7 @@ def points_table(ds: Any) -> Any:
     Parameters
     ----------
     ds : xarray.Dataset
-        From :func:`pcmkit.analysis.workspace.workspace`.
+        From :func:`pcmkit.analysis.workspace.workspace_map`.
 
     Returns
     -------
@@ -233,7 +234,7 @@ def write_points(ds: Any, path: str | os.PathLike) -> Path:
 # ---------------------------------------------------------------------------------------------
 
 
-class StoreMismatchError(ValueError):
+class StoreMismatchError(PcmkitError, ValueError):
     """A plane store exists but was written by a run with other parameters."""
 
 

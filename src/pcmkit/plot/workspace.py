@@ -108,7 +108,7 @@ def plot_workspace(ds: Any, load_case: str | None = None, view: str = "actuators
     Parameters
     ----------
     ds : xarray.Dataset
-        From :func:`pcmkit.analysis.workspace.workspace`.
+        From :func:`pcmkit.analysis.workspace.workspace_map`.
     load_case : str, optional
         Which case of a multi-case Dataset (default the first).
     view : {"actuators", "parasitic"}
