@@ -375,7 +375,7 @@ def test_violations_are_all_listed():
     from types import SimpleNamespace
 
     pytest.importorskip("dash")
-    from pcmkit.gui.app import _traj_report
+    from pcmkit.gui.panels.trajectory import _traj_report
 
     violations = tuple(f"speed: input {i} over its maximum speed" for i in range(1, 7))
     traj = SimpleNamespace(converged=np.ones(3, bool), n_points=3, t=np.array([0, 0.5, 1.0]),

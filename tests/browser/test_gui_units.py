@@ -74,7 +74,7 @@ def test_parasitic_angle_is_flagged_on_position_designs_only():
 # ------------------------------------------------------------------------ driver registry
 def test_drivers_outlive_their_sessions_and_stop_all_reaches_them():
     from pcmkit.gui import state
-    from pcmkit.gui.app import _driver_action
+    from pcmkit.gui.panels.driver import _driver_action
 
     key = "vertical-delta"
     first = state.session("owner-page")
@@ -145,7 +145,7 @@ def test_a_run_approaches_its_first_setpoint_at_a_bounded_speed():
 
 # ---------------------------------------------------------------------- fields and uploads
 def test_a_value_at_a_displayed_stroke_end_is_the_stroke_end():
-    from pcmkit.gui.app import _display_limits, _limit_problem, _model_inputs
+    from pcmkit.gui.panels.move import _display_limits, _limit_problem, _model_inputs
 
     robot = pcmkit.load_design("rotational-delta")
     lo, hi = _display_limits(robot, 0)
@@ -158,14 +158,15 @@ def test_a_value_at_a_displayed_stroke_end_is_the_stroke_end():
 
 
 def test_upload_errors_name_the_file():
-    from pcmkit.gui.app import UploadError, _decode_upload, _with_temp_file
+    from pcmkit.gui.app import UploadError
+    from pcmkit.gui.panels.common import decode_upload, with_temp_file
     from pcmkit.io import read_path_csv
 
     binary = "data:application/octet-stream;base64," + base64.b64encode(
         b"\x89PNG\r\n\x1a\n").decode()
     with pytest.raises(ValueError, match=r"^logo\.toml: not a text file"):
-        _decode_upload(binary, "logo.toml")
+        decode_upload(binary, "logo.toml")
 
     with pytest.raises(UploadError) as err:
-        _with_temp_file("bad.csv", b"t_s,x,y_m,z_m\n0,0,0,0.46\n", read_path_csv)
+        with_temp_file("bad.csv", b"t_s,x,y_m,z_m\n0,0,0,0.46\n", read_path_csv)
     assert "bad.csv" in str(err.value) and "pcmkit-gui-" not in str(err.value)
