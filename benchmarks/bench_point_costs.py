@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 
 import pcmkit  # noqa: E402
 from pcmkit.analysis import workspace as W  # noqa: E402
-from pcmkit.rod import _kernels as K  # noqa: E402
+from pcmkit.engine import kernels as K  # noqa: E402
 
 
 def _best(f, loops: int, repeats: int = 5) -> float:
@@ -49,7 +49,7 @@ def main() -> None:
     sol = robot.inverse([float(v) for v in args.position.split(",")])
     if not sol.converged:
         raise SystemExit(f"the IK at {args.position} did not converge: {sol.message}")
-    lay = robot._layout
+    lay = robot.engine.data
     comp = W._Compiled(robot, W.LoadCase("no_load"), W.WavefrontOptions(0.01))
     st = sol.state
     N, S, n, nr = lay.n_rods, lay.n_segments, robot.n_inputs, comp.c.nr
@@ -62,11 +62,7 @@ def main() -> None:
     none = np.zeros((1, 1))
 
     def ev(mode, steps, Jm):
-        frame = (lay.kind, lay.rod_input, lay.origin, lay.direction, lay.normal, lay.arm,
-                 lay.rod_length, lay.base_q)
-        rods = (lay.n_steps, steps, lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced,
-                lay.attach, lay.attach_R, lay.Ls, n, S)
-        return K._eval_into(nodes, inputs, p, R, mode, frame, rods, comp.force, comp.moment,
+        return K._eval_into(nodes, inputs, p, R, mode, lay, steps, comp.force, comp.moment,
                             res, defects, Jm, Phi, tips, pos, dpos, length, dlength, out)
 
     ev(K.MODE_FRESH, lay.n_steps, J)

@@ -28,7 +28,7 @@ class _System:
     """Index bookkeeping of the uncondensed FK system (unknowns and rows alike)."""
 
     def __init__(self, robot) -> None:
-        lay = robot._layout
+        lay = robot.engine.data
         self.N, self.S = lay.n_rods, lay.n_segments
         self.rod_off = np.zeros(self.N + 1, dtype=np.int64)
         for i in range(self.N):
@@ -41,7 +41,7 @@ class _System:
 
 def _assemble(robot, st, prob, ws, sysm: _System):
     """(A, b, merit) of the scaled uncondensed system at ``st`` (A dx = b), or None."""
-    lay = robot._layout
+    lay = robot.engine.data
     ev = _S._evaluate(robot, st, prob, ws, jac=True, exact=True)
     if ev is None:
         return None
@@ -97,7 +97,7 @@ def _assemble(robot, st, prob, ws, sysm: _System):
 
 def _update(robot, st, dx: NDArray, alpha: float, sysm: _System):
     """The state st + alpha * dx (scaled unknowns of the uncondensed system)."""
-    lay = robot._layout
+    lay = robot.engine.data
     new = st.copy()
     units = _S._column_units(robot)
     S = sysm.S
@@ -183,7 +183,7 @@ def newton_full(robot, st, prob, tol: float = _S.DEFAULT_TOL, max_iterations: in
         if not np.all(np.isfinite(dx)):
             return _S._NewtonResult(st, False, "singular_jacobian", "the uncondensed "
                                     "Jacobian is singular", it, norm, njev)
-        rot = float(np.linalg.norm(dx[-3:] / robot._layout.Ls))
+        rot = float(np.linalg.norm(dx[-3:] / robot.engine.data.Ls))
         alpha = min(1.0, _S.MAX_ROTATION_STEP / rot) if rot > 0 else 1.0
         while True:
             trial = _update(robot, st, dx, alpha, sysm)

@@ -63,7 +63,7 @@ def potential_energy(robot, st: SolverState, force: NDArray) -> float:
     >>> bool(potential_energy(robot, sol.state, sol.force) > 0)  # bent rods, no load
     True
     """
-    lay = robot._layout
+    lay = robot.engine.data
     s, Y = _S._rod_arrays(robot, st)[:2]
     V = 0.0
     for i in range(lay.n_rods):
@@ -75,14 +75,14 @@ def potential_energy(robot, st: SolverState, force: NDArray) -> float:
             e += 0.5 * np.sum(nb * nb * lay.prm[i, 3:6], axis=1)
         e -= Y[i, :, 0:3] @ lay.prm[i, 6:9]
         V += float(np.sum(0.5 * (e[1:] + e[:-1]) * np.diff(s[i])))  # numpy 1.26 has no trapezoid
-    return V - float((force + lay.gravity_force) @ st.position)
+    return V - float(robot.engine.applied_force(force) @ st.position)
 
 
 def _rods_held(robot, st: SolverState, prob, ws, max_iterations: int = 40):
     """Newton on the rods' unknowns with the platform pose and inputs held.
 
     Returns (state, evaluation with a fresh exact Jacobian at it) or (None, None)."""
-    lay = robot._layout
+    lay = robot.engine.data
     Nz = lay.n_z
     u = _S._column_units(robot)[:Nz]
     full = np.zeros(Nz + 6 + robot.n_inputs)
@@ -126,7 +126,7 @@ def _rod_norm(res: NDArray, defects: NDArray, Nz: int) -> float:
 
 def _reduced(robot, ws) -> tuple[NDArray, NDArray, NDArray]:
     """(K, A, B): the reduced Hessian in the scaled platform columns, and its blocks."""
-    lay = robot._layout
+    lay = robot.engine.data
     Nz = lay.n_z
     u = _S._column_units(robot)
     uz, ux = u[:Nz], u[Nz:Nz + 6]
@@ -169,7 +169,7 @@ def relax_platform(robot, st: SolverState, prob) -> tuple[SolverState | None, st
     >>> st is not None
     True
     """
-    lay = robot._layout
+    lay = robot.engine.data
     Nz = lay.n_z
     u = _S._column_units(robot)
     ux = u[Nz:Nz + 6]

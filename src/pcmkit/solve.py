@@ -44,14 +44,15 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from .rod import _kernels as K
+from .engine import kernels as K
+from .engine import newton_settings
 from .rotations import (
     matrix_from_quaternion,
     matrix_from_rotation_vector,
 )
 from .solution import Solution, SolverState
 
-__all__ = ["solve", "solve_home"]
+__all__ = ["Linearization", "solve", "solve_home"]
 
 DEFAULT_TOL = 1e-9
 DEFAULT_STEP_TOL = 1e-6
@@ -59,35 +60,22 @@ QUATERNION_NORM_TOL = 1e-4  # accepted |norm - 1| of a given orientation (then n
 MAX_ROTATION_STEP = 0.2  # rad of platform rotation per Newton iteration
 STALL_RATIO = 0.7  # a fresh Jacobian "stalls" if its residual is above this times the last's
 CHORD_CONTRACTION = 0.7  # chord steps contracting slower than this: refresh J (also when
-                         # more than _kernels.CHORD_MAX_STEPS further chord steps would be needed)
+                         # more than K.CHORD_MAX_STEPS further chord steps would be needed)
 # Polynomial predictor (see _prepare): a warm solve that continues a chain of solves along a
 # smooth path starts from the Lagrange extrapolation of the chain's last (up to
-# PREDICTOR_ORDER + 1) states. Residual of the start on keops-delta, FK in 1 mm steps of
-# input 1 (scaled):
-# Fz = 50 N: previous solution 7.1e-4, linear 6.4e-4, quadratic 1.8e-5, cubic 1.5e-6;
-# unloaded: 7.1e-4, 6.5e-6, 1.9e-7, 3.2e-9 (the linear secant alone, the only predictor before,
-# did not help under load: the path is strongly curved in the tension of nearly straight rods).
-USE_PREDICTOR = True
-# Order of the extrapolation (at most; from the last PREDICTOR_ORDER + 1 solves). Warm 1 mm
-# paths, one run, order 3 / 4 / 5 / 6 (ms per solve): keops-delta 50 N FK 0.269 / 0.250 /
-# 0.254 / 0.249, IK on a circle 0.281 / 0.251 / 0.251 / 0.244 (start residual of the IK
-# prediction 1e-5 / - / 6e-8 for order 3 / - / 5), stewart-gough ICRA path 0.195 / 0.173 /
-# 0.191 / 0.202, keops-delta unloaded FK 0.148 / 0.152 / 0.161 / 0.164.
-PREDICTOR_ORDER = 4
+# PREDICTOR_ORDER + 1) states.
+USE_PREDICTOR = True  # under load, a curved start pays (docs/solver.md "Predictor")
+PREDICTOR_ORDER = 4  # fastest order on the warm paths overall (docs/solver.md "Predictor")
 PREDICTOR_COSINE = 0.98  # extrapolate along the last steps only if the new one continues them
-# Under load even a Jacobian one step old does not contract (keops-delta, 50 N, 1 mm: the
-# spectral radius of J_old^-1 J - I is 0.8 and the first chord step from a good predicted start
-# raises the residual), so a solve whose chord steps failed makes the next solves start with a
-# fresh Jacobian, and tries chord steps again every FRESH_RETRY-th solve.
+# Under load a Jacobian one solve old does not contract (docs/solver.md "Fresh-start rule"):
+# after failed chord steps the next solves start fresh, every FRESH_RETRY-th tries chords again
 FRESH_RETRY = 4
 # A chord-only solve of this many iterations costs more than a fresh (coarse) Jacobian and one
-# step (one fresh evaluation ~ 3 residual evaluations): it counts as a chord failure. Measured
-# (warm 1 mm paths, one run): stewart-gough FK 0.288 / 0.224 / 0.228 ms with no such rule / 3 /
-# 4 iterations, keops-delta unloaded FK 0.126 / 0.137 / 0.128 ms, the other paths unchanged.
+# step: it counts as a chord failure (docs/solver.md "Expensive chord solves")
 CHORD_EXPENSIVE = 4
-PREDICTOR_MAX_RATIO = 2.0  # ... and is at most this many times longer
-# SolverState.prev of a start that keeps no predictor history (the workspace wavefront: each
-# point is one Newton solve from its parent, and building the history costs ~20 us a solve)
+PREDICTOR_MAX_RATIO = 2.0  # ... and only over steps whose lengths are within this factor
+# SolverState.prev of a start that keeps no predictor history: the workspace wavefront, where
+# building it costs more than it saves (docs/solver.md "Predictor history")
 NO_HISTORY = ("none",)
 
 
@@ -129,11 +117,8 @@ STEP_POSITION = 0.05    # m
 # steps of at most CONTINUATION_MAX_STEP continuation steps (_distance units). Intermediate
 # points are only stepping stones: they are solved to CONTINUATION_TOL (scaled residual) and
 # CONTINUATION_STEP_TOL (scaled Newton step) in at most CONTINUATION_MAX_ITERATIONS
-# iterations; the last point to the caller's tolerances. Measured on keops-delta at Fz = 50 N
-# (cold FK, 60 reachable targets; fresh Jacobians per solve, all on the tracked branch):
-# 5 steps to 1e-9 12.5, 4 steps to 1e-4 10, 2 steps 9-10 but 7 % fail, 1 step 10.5 but 25 %
-# fail. A fresh Jacobian per step is the floor (the tensioned rods make every step strongly
-# nonlinear), so few steps of moderate size pay, big steps do not.
+# iterations; the last point to the caller's tolerances. Few steps of moderate size: every
+# step needs fresh Jacobians however large (docs/solver.md "Continuation steps").
 CONTINUATION_MAX_STEP = 1.7
 CONTINUATION_TOL = 1e-3
 CONTINUATION_STEP_TOL = 1e-2
@@ -143,9 +128,7 @@ CONTINUATION_MIN_STEP = 1.0 / 1024  # of the whole path: give up below this
 # Branch check: a converged step is accepted only if the corrector moved the solved part of
 # the pose (platform position, parasitic rotation, IK inputs) by at most this much away from
 # the first-order (Euler) prediction of the step; otherwise the step is halved. Jumps to
-# another equilibrium observed on keops-delta (Fy = 10 N, one big step) moved the platform
-# 28-33 deg and 0.13 m away from the prediction; steps of 12.5 N on the tracked branch at most
-# 3 deg (Fz = 50 N) and 9 deg (with Fy = 10 N).
+# another equilibrium move far more than steps on the branch (docs/solver.md "Branch check").
 BRANCH_ANGLE = STEP_ANGLE        # rad
 BRANCH_POSITION = STEP_POSITION  # m
 BRANCH_INPUT = STEP_INPUT        # m (rad inputs: BRANCH_ANGLE)
@@ -153,7 +136,7 @@ BRANCH_INPUT = STEP_INPUT        # m (rad inputs: BRANCH_ANGLE)
 
 def _distance(robot, a: _Problem, b: _Problem) -> float:
     """How many continuation steps the change from problem a to problem b needs (>= 0)."""
-    Ls = robot._layout.Ls
+    Ls = robot.engine.data.Ls
     d = max(_max_abs(b.force - a.force) / STEP_FORCE,
             _max_abs(b.moment - a.moment) / (STEP_FORCE * Ls))
     if b.inputs is not None and a.inputs is not None:
@@ -167,11 +150,8 @@ def _distance(robot, a: _Problem, b: _Problem) -> float:
 
 def _input_steps(robot) -> NDArray[np.float64]:
     """One continuation step of each input (STEP_INPUT m, or STEP_ANGLE rad), memoised."""
-    steps = robot.__dict__.get("_solver_input_steps")
-    if steps is None:
-        steps = robot.__dict__["_solver_input_steps"] = np.array(
-            [STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units])
-    return steps
+    return robot.engine.memo("solver_input_steps", lambda: np.array(
+        [STEP_ANGLE if u == "rad" else STEP_INPUT for u in robot.input_units]))
 
 
 def _max_abs(v: NDArray) -> float:
@@ -215,7 +195,7 @@ class _Workspace:
         return self.__dict__[name]
 
     def _allocate(self, robot) -> None:
-        lay = robot._layout
+        lay = robot.engine.data
         N, S = lay.n_rods, lay.n_segments
         nr = lay.n_z + 6
         self.res = np.zeros(nr)
@@ -231,53 +211,18 @@ class _Workspace:
 
 
 def _columns(robot, kind: str) -> NDArray[np.int64]:
-    """Indices of the unknown columns of the full Jacobian for a kind of solve (memoised)."""
-    cache = robot.__dict__.setdefault("_solver_columns", {})
-    if kind not in cache:
-        cache[kind] = _columns_of(robot, kind)
-    return cache[kind]
-
-
-def _columns_of(robot, kind: str) -> NDArray[np.int64]:
-    lay = robot._layout
-    Nz = lay.n_z
-    z = np.arange(Nz)
-    if kind == "forward":
-        return np.concatenate([z, Nz + np.arange(6)])
-    inputs = Nz + 6 + np.arange(robot.n_inputs)
-    if robot.design.principal == "position":
-        return np.concatenate([z, Nz + 3 + np.arange(3), inputs])
-    return np.concatenate([z, inputs])
+    """Indices of the unknown columns of the full Jacobian for a kind of solve."""
+    return robot.engine.columns(kind)
 
 
 def _column_units(robot) -> NDArray[np.float64]:
-    """SI size of one scaled unit of every column of the full Jacobian (memoised)."""
-    units = robot.__dict__.get("_solver_units")
-    if units is None:
-        units = robot.__dict__["_solver_units"] = _column_units_of(robot)
-    return units
+    """SI size of one scaled unit of every column of the full Jacobian."""
+    return robot.engine.column_units()
 
 
 def _column_units_of_kind(robot, kind: str) -> NDArray[np.float64]:
-    """_column_units(robot)[_columns(robot, kind)], memoised."""
-    cache = robot.__dict__.setdefault("_solver_kind_units", {})
-    if kind not in cache:
-        cache[kind] = _column_units(robot)[_columns(robot, kind)]
-    return cache[kind]
-
-
-def _column_units_of(robot) -> NDArray[np.float64]:
-    lay = robot._layout
-    Ls = lay.Ls
-    u = np.ones(lay.n_z + 6 + robot.n_inputs)
-    for i in range(lay.n_rods):
-        o = lay.z_off[i]
-        u[o + 3:o + lay.nz[i]] = Ls  # moments: N m per scaled N
-    u[lay.n_z + 3:lay.n_z + 6] = 1.0 / Ls  # rotation: rad per scaled m
-    for j, unit in enumerate(robot.input_units):
-        if unit == "rad":
-            u[lay.n_z + 6 + j] = 1.0 / Ls
-    return u
+    """_column_units(robot)[_columns(robot, kind)]."""
+    return robot.engine.column_units(kind)
 
 
 def _evaluate(robot, st: SolverState, prob: _Problem, ws: _Workspace, jac: bool,
@@ -290,13 +235,12 @@ def _evaluate(robot, st: SolverState, prob: _Problem, ws: _Workspace, jac: bool,
     to the ``*_t`` buffers so that the linearisation point's defects stay in ``ws.defects``.
     Returns (rlin, norm, merit, dpos, dlength), or None if a rod length is not positive.
     """
-    lay = robot._layout
-    pos, dpos, length, dlength = robot.base_frames(st.inputs)
-    if np.any(length <= 0) or not np.all(np.isfinite(length)):
+    engine = robot.engine
+    bases = engine.set_bases(st.nodes, st.inputs)
+    if bases is None:
         return None
-    st.nodes[:, 0, 0:3] = pos
-    st.nodes[:, 0, 3:7] = lay.base_q
-    force = prob.force + lay.gravity_force
+    dpos, length, dlength = bases
+    force = engine.applied_force(prob.force)
     if jac:
         mode, Phi, J = K.MODE_FRESH, ws.Phi, ws.J
     elif lin_Phi is not None:
@@ -307,13 +251,9 @@ def _evaluate(robot, st: SolverState, prob: _Problem, ws: _Workspace, jac: bool,
         res, dfc, tips = ws.res_t, ws.defects_t, ws.tips_t
     else:
         res, dfc, tips = ws.res, ws.defects, ws.tips
-    rlin = robot._kern.robot_linearize(
-        st.nodes, length / lay.n_segments, dlength / lay.n_segments, lay.n_steps,
-        lay.n_steps if exact else lay.jac_steps, lay.prm,
-        lay.rod_input, dpos, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach,
-        lay.attach_R, st.position, st.rotation, force, prob.moment, lay.Ls, robot.n_inputs,
-        mode, res, dfc, J, Phi, tips,
-    )
+    rlin = engine.linearize(st.nodes, st.position, st.rotation, dpos, length, dlength, force,
+                            prob.moment, mode, res, dfc, J, Phi, tips,
+                            jac_steps=None if exact else engine.data.jac_steps)
     with np.errstate(over="ignore", invalid="ignore"):
         norm = max(np.max(np.abs(res)), np.max(np.abs(dfc)) if dfc.size else 0.0)
         merit = float(res @ res + np.sum(dfc * dfc))
@@ -327,7 +267,7 @@ def _apply(robot, st: SolverState, dx: NDArray, alpha: float, kind: str, ws: _Wo
     The interior nodes follow the segment maps linearised by ``Phi`` (default ``ws.Phi``)
     and the defects in ``ws.defects``.
     """
-    lay = robot._layout
+    lay = robot.engine.data
     Nz = lay.n_z
     new = st.copy()
     if kind == "forward":
@@ -336,9 +276,10 @@ def _apply(robot, st: SolverState, dx: NDArray, alpha: float, kind: str, ws: _Wo
     dinp = dx[Nz + 6:]
     new.inputs = st.inputs + alpha * dinp
     drod = dinp[lay.rod_input]
-    robot._kern.robot_update(new.nodes, ws.Phi if Phi is None else Phi, ws.defects, dx[:Nz],
-                             dpos * drod[:, None], dlength * drod, lay.Bm, lay.nz, lay.z_off,
-                             lay.Ls, alpha)
+    kern = robot.engine.kernels
+    kern.robot_update(new.nodes, ws.Phi if Phi is None else Phi, ws.defects, dx[:Nz],
+                      dpos * drod[:, None], dlength * drod, lay.Bm, lay.nz, lay.z_off, lay.Ls,
+                      alpha)
     return new
 
 
@@ -357,7 +298,7 @@ class _NewtonResult:
 
 
 @dataclass(frozen=True)
-class _Linearization:
+class Linearization:
     """A factorised solver Jacobian and the segment transition matrices it came with.
 
     Kept in the SolverState so that the next solve (a warm start, a continuation step) can
@@ -383,6 +324,9 @@ class _Linearization:
         return self.chord_failures >= 2 and self.fresh_streak < FRESH_RETRY
 
 
+_Linearization = Linearization  # the old name, for code that still imports it
+
+
 def _factorise(A: NDArray):
     lu = scipy.linalg.lu_factor(A, check_finite=False)
     d = np.abs(np.diag(lu[0]))
@@ -395,20 +339,20 @@ def _parameters(robot, prob: _Problem) -> tuple[str, NDArray]:
     """The problem's parameters as one scaled vector (for the predictor's path geometry):
     inputs (FK) or position [and rotation] (IK) and the load, each divided by its
     continuation step."""
-    scales = robot.__dict__.setdefault("_solver_parameter_scales", {})
+    scales = robot.engine.memo("solver_parameter_scales", dict)
     if prob.kind == "forward":
         sc = scales.get("forward")
         if sc is None:
             sc = scales["forward"] = 1.0 / np.concatenate([
                 _input_steps(robot), np.full(3, STEP_FORCE),
-                np.full(3, STEP_FORCE * robot._layout.Ls)])
+                np.full(3, STEP_FORCE * robot.engine.data.Ls)])
         return "forward", np.concatenate((prob.inputs, prob.force, prob.moment)) * sc
     rot = prob.rotation is not None
     sc = scales.get(("inverse", rot))
     if sc is None:
         sc = scales[("inverse", rot)] = 1.0 / np.concatenate([
             np.full(3, STEP_POSITION), np.full(3, STEP_FORCE),
-            np.full(3, STEP_FORCE * robot._layout.Ls), np.full(3 if rot else 0, STEP_ANGLE)])
+            np.full(3, STEP_FORCE * robot.engine.data.Ls), np.full(3 if rot else 0, STEP_ANGLE)])
     if rot:
         v = np.concatenate((prob.position, prob.force, prob.moment,
                             _rotation_parameter(prob.rotation)))
@@ -455,13 +399,14 @@ def _prepare(robot, st: SolverState, prob: _Problem,
     hist = st.prev[1] if (st.prev is not None and st.prev[0] == kind) else None
     if predict and hist is not None and hist[0].shape[1] == c_new.shape[0]:
         cs, H = hist
-        w = _extrapolation_weights(cs, c_new, kern=robot._kern)
+        w = _extrapolation_weights(cs, c_new, kern=robot.engine.kernels)
         if w is not None:
             new.nodes = np.empty_like(st.nodes)
             new.position = np.empty(3)
             new.rotation = np.empty((3, 3))
             new.inputs = np.empty_like(st.inputs)
-            robot._kern.predict_state(w, H, new.nodes, new.position, new.rotation, new.inputs)
+            robot.engine.kernels.predict_state(w, H, new.nodes, new.position, new.rotation,
+                                               new.inputs)
             predicted = True
     new.prev = ("pending", kind, c_new, hist)  # completed by _remember_start
     _set_targets(new, prob)
@@ -549,7 +494,7 @@ def _newton(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: float,
             step_tol: float, max_iterations: int,
             start_prob: _Problem | None = None) -> _NewtonResult:
     """Newton with exact Jacobians and chord steps; the whole loop runs in compiled code
-    (:func:`pcmkit.rod._kernels.newton_solve`) unless the robot uses the reference backend,
+    (:func:`pcmkit.engine.kernels.newton_solve`) unless the robot uses the reference backend,
     which runs the same algorithm in Python (:func:`_newton_py`)."""
     backend = _newton_py if robot.backend != "numba" else _newton_compiled
     prepared, predicted = _prepare(robot, st, prob)
@@ -571,7 +516,7 @@ def _newton(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: float,
         else:
             counts = (0, 0)
         if counts != (lin.chord_failures, lin.fresh_streak):
-            res.state.lin = _Linearization(lin.kind, lin.Phi, lin.lu, counts[0], counts[1])
+            res.state.lin = Linearization(lin.kind, lin.Phi, lin.lu, counts[0], counts[1])
     if res.converged:
         _remember_start(robot, st, start_prob, res.state)
     else:
@@ -588,7 +533,7 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
                      step_tol: float, max_iterations: int,
                      fresh_start: bool = False) -> _NewtonResult:
     """The compiled Newton loop (see _newton)."""
-    lay = robot._layout
+    lay = robot.engine.data
     cols = _columns(robot, prob.kind)
     units = _column_units_of_kind(robot, prob.kind)
     nc = cols.shape[0]
@@ -606,21 +551,19 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
         valid = np.ones(1, dtype=np.int64)
     info = np.zeros(4)
     tips = np.zeros((lay.n_rods, 13))
+    settings = newton_settings(tol, step_tol, max_iterations, ws.max_jacobians,
+                               ws.stall_limit, STALL_RATIO, CHORD_CONTRACTION,
+                               MAX_ROTATION_STEP)
     K.newton_solve(
         st.nodes, st.position, st.rotation, st.inputs, 0 if prob.kind == "forward" else 1,
-        cols, units, lay.kind, lay.rod_input, lay.origin, lay.direction, lay.normal, lay.arm,
-        lay.rod_length, lay.base_q, lay.n_steps, lay.jac_steps, lay.prm, lay.Bm, lay.nz,
-        lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
-        prob.force + lay.gravity_force, prob.moment,
-        lay.Ls, tol, step_tol, max_iterations, ws.max_jacobians, ws.stall_limit, STALL_RATIO,
-        CHORD_CONTRACTION, MAX_ROTATION_STEP, Phi, LU,
-        piv, valid, info, tips,
+        cols, units, lay, robot.engine.applied_force(prob.force), prob.moment, settings,
+        Phi, LU, piv, valid, info, tips,
     )
     code, its, njev, norm = int(info[0]), int(info[1]), int(info[2]), float(info[3])
     if not valid[0]:
         st.lin = None
     elif njev > 0 or lin is None:
-        st.lin = _Linearization(prob.kind, Phi, (LU, piv))
+        st.lin = Linearization(prob.kind, Phi, (LU, piv))
     else:
         st.lin = lin
     status, msg = _STATUS[code]
@@ -642,7 +585,7 @@ def _newton_py(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: floa
     backtracking line search. Converged means: scaled residual < tol and the Newton (chord)
     step computed at the current point < step_tol.
     """
-    lay = robot._layout
+    lay = robot.engine.data
     cols = _columns(robot, prob.kind)
     units = _column_units(robot)[cols]
     full = np.zeros(lay.n_z + 6 + robot.n_inputs)
@@ -674,7 +617,7 @@ def _newton_py(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: floa
                 if lu is None:
                     return _NewtonResult(st, False, "singular_jacobian",
                                          "the solver Jacobian is singular", it, ev[1], njev)
-                lin = _Linearization(prob.kind, ws.Phi.copy(), lu)
+                lin = Linearization(prob.kind, ws.Phi.copy(), lu)
         elif ev is None:
             ev = _evaluate(robot, st, prob, ws, jac=False, lin_Phi=lin.Phi)
         if ev is None:
@@ -701,7 +644,8 @@ def _newton_py(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: floa
             return _NewtonResult(st, False, "max_iterations",
                                  f"no convergence in {max_iterations} iterations "
                                  f"(residual {norm:.3g})", it, norm, njev)
-        if not fresh and K._chord_too_slow(step, prev_step, step_tol, CHORD_CONTRACTION):
+        if not fresh and robot.engine.kernels.chord_too_slow(step, prev_step, step_tol,
+                                                             CHORD_CONTRACTION):
             need_fresh = True  # the stored Jacobian no longer contracts well: refresh here
             continue
         full[:] = 0.0
@@ -785,10 +729,8 @@ def _quaternion_arg(a: NDArray) -> NDArray[np.float64]:
 
 def _limit_violation(robot, inputs: NDArray) -> str | None:
     lim = robot._input_limits
-    bounds = robot.__dict__.get("_solver_bounds")
-    if bounds is None:
-        bounds = robot.__dict__["_solver_bounds"] = [(lo - 1e-12, hi + 1e-12)
-                                                      for lo, hi in lim.tolist()]
+    bounds = robot.engine.memo("solver_bounds", lambda: [(lo - 1e-12, hi + 1e-12)
+                                                         for lo, hi in lim.tolist()])
     if all(lo <= x <= hi for x, (lo, hi) in zip(inputs.tolist(), bounds, strict=True)):
         return None
     for j, (x, (lo, hi)) in enumerate(zip(inputs, lim, strict=True)):
@@ -849,7 +791,7 @@ def solve(robot, kind: str, inputs=None, position=None, orientation=None, force=
     else:
         raise ValueError(f"kind must be 'forward' or 'inverse', got {kind!r}")
 
-    lay = robot._layout
+    lay = robot.engine.data
     if max_jacobians is None:
         ws = _Workspace(robot)
     else:
@@ -984,8 +926,8 @@ def _home_state(robot, home: Solution, prob: _Problem) -> SolverState:
     one."""
     if home.state.lin is not None and home.state.lin.kind == prob.kind:
         return home.state
-    cache = robot.__dict__.setdefault("_cold_start_states", {})
-    key = (robot._layout.key, prob.kind)
+    cache = robot.engine.memo("cold_start_states", dict)
+    key = (robot.engine.data.key, prob.kind)
     if key not in cache:
         state = _linearized(robot, home.state, prob, _Workspace(robot))
         cache[key] = home.state if state is None else state
@@ -1003,7 +945,7 @@ def _linearized(robot, state: SolverState, prob: _Problem, ws) -> SolverState | 
     if lu is None:
         return None
     new = state.copy()
-    new.lin = _Linearization(prob.kind, ws.Phi.copy(), lu)
+    new.lin = Linearization(prob.kind, ws.Phi.copy(), lu)
     return new
 
 
@@ -1038,7 +980,7 @@ def _predict(robot, state: SolverState, state_prob: _Problem, prob: _Problem, ws
     ds = _lu_solve(robot, lin.lu, -ev[0])
     if not np.all(np.isfinite(ds)):
         return state, njac
-    Nz = robot._layout.n_z
+    Nz = robot.engine.data.n_z
     full = np.zeros(Nz + 6 + robot.n_inputs)
     full[cols] = ds * units
     rot = float(np.linalg.norm(full[Nz + 3:Nz + 6]))
@@ -1049,12 +991,11 @@ def _predict(robot, state: SolverState, state_prob: _Problem, prob: _Problem, ws
 
 
 def _lu_solve(robot, lu: tuple, b: NDArray) -> NDArray:
-    """Solve with a stored factorisation: compiled for the numba backend (scipy's LAPACK
-    brings its own threaded BLAS, slow for these small systems when the cores are busy)."""
-    if robot.backend != "numba":
-        return scipy.linalg.lu_solve(lu, b, check_finite=False)
+    """Solve with a stored factorisation by the backend's kernel (the compiled one: scipy's
+    LAPACK brings its own threaded BLAS, slow for these small systems when the cores are
+    busy)."""
     x = np.empty_like(b)
-    K.lu_solve(lu[0], np.asarray(lu[1], dtype=np.int64), b, x)
+    robot.engine.kernels.lu_solve(lu[0], np.asarray(lu[1], dtype=np.int64), b, x)
     return x
 
 
@@ -1088,7 +1029,7 @@ def _on_branch(robot, predicted: SolverState, b: SolverState, kind: str) -> bool
 def solve_home(robot) -> Solution:
     """Solve the unloaded home pose from a geometric guess (used for cold starts)."""
     design = robot.design
-    lay = robot._layout
+    lay = robot.engine.data
     zero = np.zeros(3)
     if design.home_inputs is not None:
         inputs = np.array(design.home_inputs, dtype=float)
@@ -1115,7 +1056,7 @@ def solve_home(robot) -> Solution:
 
 def _guess_inputs_for_pose(robot, p, R) -> NDArray:
     """Inputs guess for a pose: rod-feed lengths from the guess curves, others at home."""
-    lay = robot._layout
+    lay = robot.engine.data
     inputs = np.array([0.5 * (a.limits[0] + a.limits[1]) for a in robot.design.actuators])
     for a_idx, act in enumerate(robot.design.actuators):
         inputs[a_idx] = act.home
@@ -1170,7 +1111,7 @@ def _quat_between(t0, t) -> NDArray:
 def _geometric_guess(robot, inputs, p_plat, R_plat) -> SolverState:
     from .rotations import quaternion_multiply
 
-    lay = robot._layout
+    lay = robot.engine.data
     N, S = lay.n_rods, lay.n_segments
     pos, _, length, _ = robot.base_frames(inputs)
     nodes = np.zeros((N, S, 13))
@@ -1204,7 +1145,7 @@ def _geometric_guess(robot, inputs, p_plat, R_plat) -> SolverState:
 # ----------------------------------------------------------------------------- solutions
 def _rod_arrays(robot, st: SolverState):
     """(s, Y, strain, curvature, stress) along every rod, all computed in the kernels."""
-    lay = robot._layout
+    lay = robot.engine.data
     nst, S, N = lay.n_steps, lay.n_segments, lay.n_rods
     _, _, length, _ = robot.base_frames(st.inputs)
     Kp = S * nst + 1
@@ -1212,16 +1153,16 @@ def _rod_arrays(robot, st: SolverState):
     strain = np.empty((N, Kp))
     curv = np.empty((N, Kp, 3))
     stress = np.empty((N, Kp))
-    robot._kern.rod_shapes(st.nodes, length / S, nst, lay.prm, lay.outer_radius, Y, strain,
+    robot.engine.kernels.rod_shapes(st.nodes, length / S, nst, lay.prm, lay.outer_radius, Y, strain,
                            curv)
-    robot._kern.rod_stresses(Y, lay.section, stress)
+    robot.engine.kernels.rod_stresses(Y, lay.section, stress)
     s = length[:, None] * np.linspace(0.0, 1.0, Kp)[None, :]
     return s, Y, strain, curv, stress
 
 
 def _build_solution(robot, res: _NewtonResult, prob: _Problem, iterations: int,
                     jacobian_evaluations: int | None = None) -> Solution:
-    lay = robot._layout
+    lay = robot.engine.data
     st = res.state
     frozen = st.copy()
     tips = res.tips if res.tips is not None else _rod_arrays(robot, st)[1][:, -1]
@@ -1229,7 +1170,8 @@ def _build_solution(robot, res: _NewtonResult, prob: _Problem, iterations: int,
     q = np.empty(4)
     jt = np.empty(lay.n_rods)
     # re-orthonormalised rotation (products of exponentials drift by ~1e-16 per step)
-    parasitic, tilt = robot._kern.solution_summary(st.rotation, tips, lay.joint_axis, R, q, jt)
+    parasitic, tilt = robot.engine.kernels.solution_summary(st.rotation, tips, lay.joint_axis,
+                                                            R, q, jt)
     frozen.rotation = R
 
     def data():

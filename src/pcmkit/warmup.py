@@ -43,12 +43,12 @@ def warmup(verbose: bool = False) -> float:
             singularity_and_linearization(robot, ik)
         if verbose:
             print(f"warmed {name}: home solve converged={home.converged}")
-    from .rod import _kernels as K
+    from .engine import kernels as K
 
     work = np.empty(K.sv_work_size(3, 3))
     K.sv_extremes(np.eye(3), work)  # the singular-value kernels (C-ordered input only)
     K.sv_all(np.eye(3), work, np.empty(3))
-    # the workspace's compiled per-point path (pcmkit.rod._wavefront), strain limit included
+    # the workspace's compiled per-point path (pcmkit.analysis._wavefront), strain limit included
     from .analysis.workspace import LoadCase, WavefrontOptions, solve_plane
 
     keops = load_design("keops-delta")

@@ -179,17 +179,16 @@ def test_linearize_is_the_solvers_exact_evaluation(solutions, monkeypatch):
 
 def _direct(robot, sol):
     """The sensitivities the long way: both solver Jacobians, each solved on its own."""
-    from pcmkit import solve as S
     from pcmkit.analysis import jacobian as Jm
 
     J, _ = Jm._linearize(robot, sol)
-    units = S._column_units(robot)
-    Nz, n = robot._layout.n_z, robot.n_inputs
-    cols, icol = S._columns(robot, "forward"), S._columns(robot, "inverse")
+    units = robot.engine.column_units()
+    Nz, n = robot.engine.data.n_z, robot.n_inputs
+    cols, icol = robot.engine.columns("forward"), robot.engine.columns("inverse")
     A, Ai = J[:, cols] * units[cols], J[:, icol] * units[icol]
     B_w = np.zeros((Nz + 6, 6))
     B_w[Nz:Nz + 3, :3] = -np.eye(3)
-    B_w[Nz + 3:, 3:] = -np.eye(3) / robot._layout.Ls
+    B_w[Nz + 3:, 3:] = -np.eye(3) / robot.engine.data.Ls
     X = -np.linalg.solve(A, np.hstack([J[:, Nz + 6:], B_w])) * units[cols][:, None]
     pose = robot.design.principal == "pose"
     Y = -np.linalg.solve(Ai, J[:, Nz:Nz + (6 if pose else 3)]) * units[icol][:, None]
@@ -280,7 +279,7 @@ def test_ik_sign_relation_follows_a_flipped_determinant():
 def test_singular_compliance_gives_infinite_stiffness(monkeypatch):
     """When the compliance cannot be inverted the kernel reports it (status 3) and the
     stiffness is infinite, the other sensitivities stay."""
-    from pcmkit.rod import _kernels as K
+    from pcmkit.engine import kernels as K
 
     robot = pcmkit.load_design("keops-delta")
     sol = robot.forward([0.3, 0.3, 0.3])
@@ -303,7 +302,7 @@ def test_sensitivity_solve_flags_singular_blocks(backend):
     """The kernel (and its NumPy twin) on a synthetic Jacobian: A = [[0, I], [I, 0]] makes
     the compliance zero (status 3, infinite stiffness) while T_P = -I stays invertible; a
     zero input column makes T_P singular (status 2); a zero A is singular (status 1)."""
-    from pcmkit.rod import _kernels as K
+    from pcmkit.engine import kernels as K
     from pcmkit.rod import reference as REF
 
     f = (K if backend == "numba" else REF).sensitivity_solve
@@ -332,7 +331,7 @@ def test_sensitivity_solve_flags_singular_blocks(backend):
 
 def test_lu_det_sign_is_the_determinants_sign():
     from pcmkit.analysis.jacobian import _lu_det_sign
-    from pcmkit.rod import _kernels as K
+    from pcmkit.engine import kernels as K
 
     rng = np.random.default_rng(7)
     signs = set()
@@ -352,7 +351,7 @@ def test_sensitivity_solve_kernel_equals_its_numpy_twin(solutions):
     """The compiled sensitivity core and the NumPy twin agree on real Jacobians (results to
     rounding)."""
     from pcmkit.analysis import jacobian as Jm
-    from pcmkit.rod import _kernels as K
+    from pcmkit.engine import kernels as K
     from pcmkit.rod import reference as REF
 
     robot, sols = solutions
@@ -364,7 +363,7 @@ def test_sensitivity_solve_kernel_equals_its_numpy_twin(solutions):
             out = (np.empty((c.nr, c.nr)), np.zeros(c.nr, dtype=np.int64),
                    np.empty((6, c.n + 6)), np.empty((c.n, c.n_principal)), np.empty((6, 6)),
                    np.empty((4, c.n)), np.zeros((3, 3)))
-            status = f(J, c.u_fk, c.u_pose, robot._layout.Ls, c.n_principal,
+            status = f(J, c.u_fk, c.u_pose, robot.engine.data.Ls, c.n_principal,
                        sol.quaternion, *out)
             outs.append((status, out))
         (s1, o1), (s2, o2) = outs

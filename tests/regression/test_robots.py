@@ -50,7 +50,7 @@ def test_symmetric_keops_is_level_and_shares_load(robots, fz):
     np.testing.assert_allclose(sol.tip_forces.sum(axis=0), [0, 0, fz], atol=1e-9)
     # spherical joints: no moment at the rod tips, to the solver's tolerance (the joint rows
     # are m(L) / Ls, converged to a scaled residual of 1e-9)
-    Ls = robots["keops-delta"]._layout.Ls
+    Ls = robots["keops-delta"].engine.data.Ls
     assert np.abs(sol.tip_moments).max() / Ls < pcmkit.solve.DEFAULT_TOL
 
 

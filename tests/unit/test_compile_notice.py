@@ -64,7 +64,7 @@ def test_notice_survives_a_closed_stderr():
 
 _SNIPPET = """
 import numpy as np
-from pcmkit.rod import _kernels as K
+from pcmkit.engine import kernels as K
 A = np.array([[4.0, 1.0], [1.0, 3.0]]); piv = np.zeros(2, dtype=np.int64)
 assert K.lu_factor(A, piv)
 """

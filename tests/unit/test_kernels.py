@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import pcmkit
-from pcmkit.rod import _kernels as K
+from pcmkit.engine import kernels as K
 from pcmkit.rod import reference as REF
 from pcmkit.rod.cantilever import rod_parameters
 from pcmkit.solve import _evaluate, _Problem, _Workspace
@@ -145,7 +145,7 @@ def test_robot_jacobian_matches_finite_differences_single_shooting():
     ws = _Workspace(robot)
     _evaluate(robot, st, prob, ws, jac=True)
     J = ws.J.copy()
-    lay = robot._layout
+    lay = robot.engine.data
     Nz = lay.n_z
 
     def residual(dx):
@@ -172,7 +172,7 @@ def test_robot_jacobian_matches_finite_differences_single_shooting():
 def test_rod_shapes_match_reference():
     robot = pcmkit.load_design("keops-delta", steps_per_segment=4)
     st = robot.home_solution().state
-    lay = robot._layout
+    lay = robot.engine.data
     _, _, length, _ = robot.base_frames(st.inputs)
     out = []
     for mod in (K, REF):
@@ -312,7 +312,7 @@ def test_rod_shapes_are_the_solver_states(name):
     segment (integrate) agrees to rounding."""
     robot = pcmkit.load_design(name)
     st = robot.home_solution().state
-    lay = robot._layout
+    lay = robot.engine.data
     pos, _, length, dlength = robot.base_frames(st.inputs)
     nodes = st.nodes.copy()
     nodes[:, 0, 0:3] = pos
@@ -322,11 +322,10 @@ def test_rod_shapes_are_the_solver_states(name):
     nr = lay.n_z + 6
     res, tips = np.empty(nr), np.empty((N, 13))
     defects = np.empty((N, S - 1, 12))
-    robot._kern.robot_linearize(
-        nodes, length / S, dlength / S, ns, ns, lay.prm, lay.rod_input, np.zeros((N, 3)),
-        lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
-        st.position, st.rotation, np.zeros(3), np.zeros(3), lay.Ls, len(st.inputs),
-        K.MODE_RESIDUAL, res, defects, np.zeros((1, 1)), np.zeros((1, 1, 12, 13)), tips)
+    robot.engine.linearize(
+        nodes, st.position, st.rotation, np.zeros((N, 3)), length, dlength, np.zeros(3),
+        np.zeros(3), K.MODE_RESIDUAL, res, defects, np.zeros((1, 1)),
+        np.zeros((1, 1, 12, 13)), tips)
     Kp = S * ns + 1
     Y, strain, curv = np.empty((N, Kp, 13)), np.empty((N, Kp)), np.empty((N, Kp, 3))
     K.rod_shapes(nodes, length / S, ns, lay.prm, lay.outer_radius, Y, strain, curv)
@@ -440,7 +439,7 @@ def _solver_jacobians(name, force):
     assert sol.converged
     c = JJ._constants(robot)
     J, _ = JJ._linearize(robot, sol)
-    Js = J * JJ._column_units(robot)
+    Js = J * robot.engine.column_units()
     return Js[:, :c.nr], Js[:, c.icol]
 
 
@@ -583,7 +582,7 @@ def test_solution_summary_matches_reference(angle):
                                   "rotational-delta", "stewart-gough"])
 def test_joint_tilt_is_measured_from_the_mounting_axis(name):
     robot = pcmkit.load_design(name)
-    lay = robot._layout
+    lay = robot.engine.data
     assert not lay.joint_axis.flags.writeable  # read-only: one compiled copy of the kernels
     np.testing.assert_array_equal(lay.joint_axis,
                                   [rod.mounting_axis for rod in robot.design.rods])

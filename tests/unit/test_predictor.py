@@ -76,7 +76,7 @@ def test_predictor_saves_iterations_and_changes_no_result(keops, monkeypatch, fz
 def test_bad_prediction_falls_back_to_the_previous_solution(keops, monkeypatch):
     force = [0.0, 0.0, 10.0]
     good = _path(keops, 6, force, True, monkeypatch)[-1]
-    real = keops._kern.predict_state
+    real = keops.engine.kernels.predict_state
     calls = []
 
     def wrong(w, H, nodes, position, R, inputs):
@@ -84,7 +84,7 @@ def test_bad_prediction_falls_back_to_the_previous_solution(keops, monkeypatch):
         nodes[:, :, 7:13] *= -50.0  # absurd rod forces: this start cannot converge
         calls.append(1)
 
-    monkeypatch.setattr(keops._kern, "predict_state", wrong)
+    monkeypatch.setattr(keops.engine.kernels, "predict_state", wrong)
     again = _path(keops, 6, force, True, monkeypatch)[-1]
     assert calls, "the predictor was not used"
     assert again.converged

@@ -182,7 +182,7 @@ def test_failed_solutions_are_not_stable(keops):
 
 
 def _states(sh, nodes, F):
-    from pcmkit.rod import _kernels as K
+    from pcmkit.engine import kernels as K
 
     y = nodes[0].copy()
     y[7:10] = F

@@ -16,7 +16,7 @@ import pytest
 from pcmkit.cli import build_parser
 
 # the solver's heavy modules: numba itself and pcmkit's kernel modules
-HEAVY = ("numba", "pcmkit.rod._kernels", "pcmkit.robot", "pcmkit.solve")
+HEAVY = ("numba", "pcmkit.engine.kernels", "pcmkit.robot", "pcmkit.solve")
 
 # runs each command line of a JSON list in turn, then reports the exit codes and the heavy
 # modules loaded after each (cumulative, so the first offender is the first one listed)

@@ -1,4 +1,4 @@
-"""The compiled per-point path of the wavefront (pcmkit.rod._wavefront) against the
+"""The compiled per-point path of the wavefront (pcmkit.analysis._wavefront) against the
 reference path it composes (robot.inverse from the predicted start, then _assess): the same
 points in the same order, the same stop reasons, solver statuses and iteration counts, and
 the same stored values to rounding; and the predictor it uses."""
@@ -134,10 +134,10 @@ def test_predictor_saves_newton_iterations(monkeypatch):
 def test_predict_start_kernel_is_the_python_predictor():
     """predict_start (compiled) moves the parent's state as pcmkit.solve._apply does with
     the tangent step."""
-    from pcmkit.rod import _wavefront as PW
+    from pcmkit.analysis import _wavefront as PW
 
     robot = pcmkit.load_design("keops-delta")
-    lay = robot._layout
+    lay = robot.engine.data
     parent = robot.inverse([0.03, 0.01, 0.45])
     _, _, h = W._assess(robot, parent, None, WavefrontOptions(0.01), handover=True)
     d = np.array([0.01, 0.0, 0.0])
@@ -185,7 +185,7 @@ def test_compiled_plane_pauses_and_grows_without_changing_the_result(monkeypatch
     opts = WavefrontOptions(0.01, limits=("actuator_range",), max_radius=0.06)
     ref = solve_plane(robot, 0.44, LoadCase("no_load"), opts)
     calls = []
-    from pcmkit.rod import _wavefront as PW
+    from pcmkit.analysis import _wavefront as PW
 
     plane_wavefront = PW.plane_wavefront
 

@@ -77,8 +77,8 @@ def test_handed_over_linearization_is_exact_at_the_point(keops, force):
     prob = S._Problem("inverse", None, sol.position, None, sol.force, sol.moment)
     assert S._evaluate(keops, sol.state.copy(), prob, ws, jac=True) is not None
     np.testing.assert_array_equal(lin.Phi, ws.Phi)
-    cols = S._columns(keops, "inverse")
-    A = ws.J[:, cols] * S._column_units(keops)[cols]
+    cols = keops.engine.columns("inverse")
+    A = ws.J[:, cols] * keops.engine.column_units()[cols]
     LU, piv = lin.lu
     L, U = np.tril(LU, -1) + np.eye(len(LU)), np.triu(LU)
     PA = A.copy()

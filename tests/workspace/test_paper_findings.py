@@ -1,8 +1,8 @@
 """The paper's qualitative findings (Section 3.1, Figures 6-8) on coarse grids.
 
 Actuator limits only, as in the paper's figures. The numbers behind each statement (on a
-10 mm grid) are in docs/workspace.md and the closing note of issue 5; these tests check the
-same statements on grids coarse enough for CI.
+10 mm grid) are in docs/workspace.md, "Results on the built-in designs"; these tests check
+the same statements on grids coarse enough for CI.
 """
 
 from __future__ import annotations

@@ -156,7 +156,7 @@ def equilibria(robot, inputs: ArrayLike, force: ArrayLike | None = None,
     prob = _S._problem_of(base, "forward", robot)
     found: list[Solution] = [base]
     rng = np.random.default_rng(seed)
-    Ls = robot._layout.Ls
+    Ls = robot.engine.data.Ls
     ws = _S._Workspace(robot)
     for _ in range(int(starts)):
         axis = rng.normal(size=3)

@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..rod import _kernels as _K
+from ..engine import kernels as _K
 from ..solution import Solution
-from ..solve import _column_units, _columns, _Linearization
+from ..solve import Linearization
 
 __all__ = ["SingularityMeasures", "Sensitivities", "sensitivities", "singularity_measures",
            "singularity_and_linearization"]
@@ -88,7 +88,7 @@ class Sensitivities:
     stiffness : (6, 6) inverse of the compliance (wrench per pose change).
     singularity : SingularityMeasures
         Computed on first access (singular values of the solver Jacobians: the compiled
-        ``sv_extremes``/``sv_all`` of pcmkit.rod._kernels, or LAPACK's on the reference
+        ``sv_extremes``/``sv_all`` of pcmkit.engine.kernels, or LAPACK's on the reference
         backend).
     """
 
@@ -99,7 +99,7 @@ class Sensitivities:
     dparasitic_dposition: NDArray[np.float64] | None
     compliance: NDArray[np.float64]
     stiffness: NDArray[np.float64]
-    # ((LU, piv) of the scaled FK solver Jacobian, J, _Constants, kind, robot._kern)
+    # ((LU, piv) of the scaled FK solver Jacobian, J, _Constants, kind, robot.engine.kernels)
     _jacobians: Any = field(repr=False, compare=False, default=None)
 
     @cached_property
@@ -140,7 +140,7 @@ def _check(robot, sol: Solution) -> None:
     if not sol.converged or sol.state is None:
         raise ValueError(f"sensitivities need a converged solution (status {sol.status!r}: "
                          f"{sol.message})")
-    if sol.state.layout_key != robot._layout.key or sol.design_name != robot.name:
+    if sol.state.layout_key != robot.engine.data.key or sol.design_name != robot.name:
         raise ValueError("the solution does not belong to this robot (design or discretisation "
                          "differ)")
 
@@ -156,7 +156,7 @@ def _linearize(robot, sol: Solution, w: _Scratch | None = None) -> tuple[NDArray
     buffers (J is then overwritten by the next call in the thread); Phi is always new.
     """
     _check(robot, sol)
-    lay = robot._layout
+    lay = robot.engine.data
     c = _constants(robot)
     st = sol.state
     N, S, nr = lay.n_rods, lay.n_segments, c.nr
@@ -174,12 +174,9 @@ def _linearize(robot, sol: Solution, w: _Scratch | None = None) -> tuple[NDArray
     nodes[:, 0, 0:3] = pos
     nodes[:, 0, 3:7] = lay.base_q
     Phi = np.empty((N, S, 12, 13))  # every segment written in MODE_FRESH
-    robot._kern.robot_linearize(
-        nodes, length / S, dlength / S, lay.n_steps, lay.n_steps, lay.prm, lay.rod_input,
-        dpos, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R,
-        st.position, st.rotation, sol.force + lay.gravity_force, sol.moment, lay.Ls, c.n,
-        _K.MODE_FRESH, res, defects, J, Phi, tips,
-    )
+    robot.engine.linearize(nodes, st.position, st.rotation, dpos, length, dlength,
+                           robot.engine.applied_force(sol.force), sol.moment, _K.MODE_FRESH,
+                           res, defects, J, Phi, tips)
     return J, Phi
 
 
@@ -230,21 +227,20 @@ def _ik_fk_sign(icol: NDArray, nr: int, k: int) -> int:
 
 
 def _constants(robot) -> _Constants:
-    c = robot.__dict__.get("_sensitivity_constants")
-    if c is None:
-        lay = robot._layout
-        Nz, n = lay.n_z, robot.n_inputs
-        nr = Nz + 6
-        units = _column_units(robot)
-        fk = _columns(robot, "forward")
-        assert np.array_equal(fk, np.arange(nr))  # FK unknowns: the first nr columns
-        icol = _columns(robot, "inverse")
-        k = 3 if robot.design.principal == "position" else 6
-        c = robot.__dict__["_sensitivity_constants"] = _Constants(
-            nr=nr, Nz=Nz, n=n, u_fk=units[:nr].copy(), u_pose=units[Nz:nr].copy(),
-            icol=icol, u_ik=units[icol],
-            n_principal=k, ik_fk_sign=_ik_fk_sign(icol, nr, k))
-    return c
+    return robot.engine.memo("sensitivity_constants", lambda: _constants_of(robot.engine))
+
+
+def _constants_of(engine) -> _Constants:
+    Nz, n = engine.data.n_z, engine.n_inputs
+    nr = Nz + 6
+    units = engine.column_units()
+    fk = engine.columns("forward")
+    assert np.array_equal(fk, np.arange(nr))  # FK unknowns: the first nr columns
+    icol = engine.columns("inverse")
+    k = 3 if engine.design.principal == "position" else 6
+    return _Constants(nr=nr, Nz=Nz, n=n, u_fk=units[:nr].copy(), u_pose=units[Nz:nr].copy(),
+                      icol=icol, u_ik=units[icol], n_principal=k,
+                      ik_fk_sign=_ik_fk_sign(icol, nr, k))
 
 
 # [0, w] (x) e = G(e) w, with G(e) = _QUAT_SIGN * e[_QUAT_INDEX] (see _omega_quat)
@@ -289,17 +285,17 @@ def sensitivities(robot, sol: Solution) -> Sensitivities:
     return Sensitivities(J_T=P[:3, :n], J_w=P[3:, :n], dquaternion_dinputs=dq,
                          dinputs_dpose=din_dpose, dparasitic_dposition=dpar if k == 3 else None,
                          compliance=P[:, n:], stiffness=stiffness,
-                         _jacobians=(lu, J, c, sol.kind, robot._kern))
+                         _jacobians=(lu, J, c, sol.kind, robot.engine.kernels))
 
 
 def _pose_sensitivities(robot, sol: Solution, J: NDArray, c: _Constants,
                         w: _Scratch | None = None):
     """The linear algebra of :func:`sensitivities` in one kernel call
-    (``robot._kern.sensitivity_solve``).
+    (``robot.engine.kernels.sensitivity_solve``).
 
     FK system: unknowns z, p_P, phi_P (the first nr columns of J), parameters inputs and
-    wrench, solved in the solver's scaled columns (as it factorises them; unscaled columns
-    would change the rounding: 1e-10 relative on keops-delta at 50 N). The IK direction on
+    wrench, solved in the solver's scaled columns (as it factorises them, so that the
+    rounding is the solver's: docs/solver.md "Kernels"). The IK direction on
     the same manifold: with the principal pose fixed, d(inputs) = T_P^-1 d(principal), the
     other pose components follow with the FK rows; the stiffness is the inverse of the
     compliance. Returns (P, T_P^-1, stiffness, d(quaternion)/d(inputs), d(parasitic)/d(position),
@@ -316,7 +312,7 @@ def _pose_sensitivities(robot, sol: Solution, J: NDArray, c: _Constants,
     else:
         LU, piv, P, din_dpose, stiffness, dq, dpar = (w.LU, w.piv, w.P, w.Tinv, w.Kst, w.dq,
                                                        w.dpar)
-    status = robot._kern.sensitivity_solve(J, c.u_fk, c.u_pose, robot._layout.Ls, k,
+    status = robot.engine.kernels.sensitivity_solve(J, c.u_fk, c.u_pose, robot.engine.data.Ls, k,
                                            sol.quaternion, LU, piv, P, din_dpose, stiffness,
                                            dq, dpar)
     if status == 1:
@@ -363,7 +359,7 @@ def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeas
     The measures are those of :func:`sensitivities` (``sensitivities(robot, sol).singularity``,
     equal to rounding), computed without the compliance and the other sensitivities. The
     second item is the exact Jacobian at the solution, factorised over the IK solver's
-    columns, with its segment transition matrices (a ``pcmkit.solve._Linearization``):
+    columns, with its segment transition matrices (a ``pcmkit.solve.Linearization``):
     attach it to the solution's state (``state.lin``) and a warm start from the solution
     takes its first chord steps with a Jacobian exact at the solution instead of the one its
     own solve last factorised. None if that Jacobian is numerically singular.
@@ -376,7 +372,7 @@ def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeas
 
     Returns
     -------
-    (SingularityMeasures, _Linearization or None)
+    (SingularityMeasures, Linearization or None)
 
     Examples
     --------
@@ -403,13 +399,13 @@ def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeas
     Ai = Js[:, c.icol]
     # extreme singular values by the compiled sv_extremes (the same routine as
     # Sensitivities.singularity: equal results), one call per matrix
-    kern = robot._kern
+    kern = robot.engine.kernels
     fk_min, fk_cond = _sv_measures(kern, Js[:, :c.nr], w.sv_work)
     ik_min, ik_cond = _sv_measures(kern, Ai, w.sv_work)
     # the IK Jacobian factorised (in place: Ai becomes the LU) by the solver's own compiled
     # LU (what its Newton loop would store)
     piv_ik = np.zeros(len(Ai), dtype=np.int64)
-    regular = bool(_K.lu_factor(Ai, piv_ik))
+    regular = bool(kern.lu_factor(Ai, piv_ik))
     ik_sign = _lu_sign(Ai, piv_ik) if regular else int(np.linalg.slogdet(Js[:, c.icol])[0])
     if ik_sign == 0:
         raise np.linalg.LinAlgError("Singular matrix")  # as sensitivities' solve raises
@@ -420,7 +416,7 @@ def singularity_and_linearization(robot, sol: Solution) -> tuple[SingularityMeas
         float(svT[0]) / lo if lo > 0 else _INF)
     if not regular:  # the compiled solver would not accept it either
         return meas, None
-    return meas, _Linearization("inverse", Phi, (Ai, piv_ik))
+    return meas, Linearization("inverse", Phi, (Ai, piv_ik))
 
 
 _INF = float("inf")
@@ -449,12 +445,12 @@ class _Scratch:
     read)."""
 
     def __init__(self, robot, c: _Constants) -> None:
-        lay = robot._layout
+        lay = robot.engine.data
         N, S, nr, n, k = lay.n_rods, lay.n_segments, c.nr, c.n, c.n_principal
         self.nodes = np.empty((N, S, 13))
         self.J = np.empty((nr, nr + n))
         self.Js = np.empty((nr, nr + n))
-        self.units = _column_units(robot)
+        self.units = robot.engine.column_units()
         self.res = np.empty(nr)
         self.defects = np.empty((N, max(S - 1, 0), 12))
         self.tips = np.empty((N, 13))
@@ -465,13 +461,13 @@ class _Scratch:
         self.Kst = np.empty((6, 6))
         self.dq = np.empty((4, n))
         self.dpar = np.empty((3, 3))
-        self.sv_work = np.empty(max(robot._kern.sv_work_size(nr, nr),
-                                    robot._kern.sv_work_size(3, n)))
+        self.sv_work = np.empty(max(robot.engine.kernels.sv_work_size(nr, nr),
+                                    robot.engine.kernels.sv_work_size(3, n)))
 
 
 def _scratch(robot, c: _Constants) -> _Scratch:
     """The calling thread's :class:`_Scratch` of ``robot`` (the kernels release the GIL)."""
-    per_thread = robot.__dict__.setdefault("_singularity_scratch", {})
+    per_thread = robot.engine.memo("singularity_scratch", dict)
     w = per_thread.get(get_ident())
     if w is None:
         w = per_thread[get_ident()] = _Scratch(robot, c)

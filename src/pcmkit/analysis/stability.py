@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..rod import _kernels as K
+from ..engine import kernels as K
 from ..rod.reference import hat as _hat
 from ..rod.stability import condense_rod, stability_parameters, substeps
 from ..rotations import matrix_from_quaternion
@@ -157,7 +157,7 @@ def stability(robot, sol) -> Stability:
     >>> st.stable, st.index, bool(st.min_eigenvalue > 0)
     (True, 0, True)
     """
-    lay = robot._layout
+    lay = robot.engine.data
     N = lay.n_rods
     if not sol.converged:
         return _undetermined(N, f"not converged ({sol.status})", lay.Ls)
@@ -214,19 +214,18 @@ def reduced_stiffness(robot, sol) -> NDArray[np.float64]:
     >>> bool(np.allclose(K, sensitivities(robot, sol).stiffness, rtol=1e-6, atol=1e-6))
     True
     """
-    from ..solve import _column_units
     from .jacobian import _linearize
 
     J, _ = _linearize(robot, sol)
-    Nz = robot._layout.n_z
+    Nz = robot.engine.data.n_z
     A, B = J[:Nz, :Nz], J[:Nz, Nz:Nz + 6]
-    u = _column_units(robot)[:Nz]
+    u = robot.engine.column_units()[:Nz]
     if np.linalg.cond(A * u[None, :]) > MAX_CONDITION:
         raise np.linalg.LinAlgError("the rods' block of the solver Jacobian is singular to "
                                     "rounding")
     C, D = J[Nz:Nz + 6, :Nz], J[Nz:Nz + 6, Nz:Nz + 6]
     K = D - C @ np.linalg.solve(A, B)
-    K[3:6] *= robot._layout.Ls  # the balance's moment rows are divided by Ls
+    K[3:6] *= robot.engine.data.Ls  # the balance's moment rows are divided by Ls
     return K
 
 
@@ -245,12 +244,12 @@ def reduced_eigenvalues(J: NDArray, layout) -> NDArray[np.float64]:
 
     The rods' block of J is block diagonal (a rod's tip rows depend on its own unknowns and
     the platform pose only), so each rod is eliminated on its own; the workspace's compiled
-    path does the same (``pcmkit.rod._wavefront.reduced_eigenvalues``).
+    path does the same (``pcmkit.analysis._wavefront.reduced_eigenvalues``).
 
     Parameters
     ----------
     J : (nr, nr + n) the exact Jacobian (columns: rods, platform pose, inputs).
-    layout : the robot's compiled layout (``robot._layout``: ``nz``, ``z_off``, ``Ls``).
+    layout : the robot's compiled layout (``robot.engine.data``: ``nz``, ``z_off``, ``Ls``).
 
     Examples
     --------
@@ -259,7 +258,7 @@ def reduced_eigenvalues(J: NDArray, layout) -> NDArray[np.float64]:
     >>> from pcmkit.analysis.stability import reduced_eigenvalues
     >>> robot = pcmkit.load_design("keops-delta")
     >>> sol = robot.forward(robot.home_inputs, force=[0, 0, 50])
-    >>> w = reduced_eigenvalues(_linearize(robot, sol)[0], robot._layout)
+    >>> w = reduced_eigenvalues(_linearize(robot, sol)[0], robot.engine.data)
     >>> bool(np.allclose(w, sol.stability.eigenvalues, rtol=1e-6))
     True
     """
@@ -289,7 +288,7 @@ def segment_rod_index(robot, sol, prms: NDArray, Phi: NDArray | None = None
     as no segment on its own, both ends held, reaches a conjugate point (for a straight
     segment of length l in compression, the load 4 pi^2 EI / l^2: 58 N for keops-delta's
     rods). -1 where a segment's stiffness is singular. The compiled twin is
-    ``pcmkit.rod._wavefront.rod_indices``.
+    ``pcmkit.analysis._wavefront.rod_indices``.
 
     Parameters
     ----------
@@ -307,13 +306,13 @@ def segment_rod_index(robot, sol, prms: NDArray, Phi: NDArray | None = None
     >>> from pcmkit.analysis.stability import segment_rod_index
     >>> from pcmkit.rod.stability import stability_parameters
     >>> robot = pcmkit.load_design("keops-delta")
-    >>> prms = np.array([stability_parameters(p) for p in robot._layout.prm])
+    >>> prms = np.array([stability_parameters(p) for p in robot.engine.data.prm])
     >>> segment_rod_index(robot, robot.forward(robot.home_inputs), prms).tolist()
     [0, 0, 0, 0, 0, 0]
     """
     from .jacobian import _linearize
 
-    lay = robot._layout
+    lay = robot.engine.data
     st = sol.state
     if Phi is None:
         _, Phi = _linearize(robot, sol)
@@ -330,7 +329,7 @@ def segment_rod_index(robot, sol, prms: NDArray, Phi: NDArray | None = None
             T = np.array([_with_section_compliance(T[k], Y[i, k], Y[i, k + 1], seg, prms[i])
                           for k in range(S)])
         try:
-            c = condense_rod(Y[i], seg, prms[i], False, robot._kern, transitions=T)
+            c = condense_rod(Y[i], seg, prms[i], False, robot.engine.kernels, transitions=T)
         except np.linalg.LinAlgError:
             out[i] = -1
             continue
@@ -364,7 +363,7 @@ def _transitions(robot, sol, prms: NDArray):
     """The solution's states on its RK4 grid and the transition matrix of every grid step
     (integrated in as many sub-steps as the stiffest rod needs), from the solver's own
     kernels: (s, Y, Phi)."""
-    lay = robot._layout
+    lay = robot.engine.data
     st = sol.state
     s, Y = sol._arrays[0], sol._arrays[1]
     N, n = lay.n_rods, Y.shape[1] - 1
@@ -374,12 +373,12 @@ def _transitions(robot, sol, prms: NDArray):
     nodes = np.ascontiguousarray(Y[:, :n])
     nr = lay.n_z + 6
     Phi = np.empty((N, n, 12, 13))
-    robot._kern.robot_linearize(
-        nodes, length / n, dlength / n, sub, sub, prms, lay.rod_input, dpos, lay.Bm, lay.nz,
-        lay.z_off, lay.joint, lay.reduced, lay.attach, lay.attach_R, st.position,
-        st.rotation, sol.force + lay.gravity_force, sol.moment, lay.Ls, robot.n_inputs,
-        K.MODE_FRESH, np.empty(nr), np.empty((N, max(n - 1, 0), 12)),
-        np.empty((nr, nr + robot.n_inputs)), Phi, np.empty((N, 13)))
+    robot.engine.linearize(
+        nodes, st.position, st.rotation, dpos, length, dlength,
+        robot.engine.applied_force(sol.force), sol.moment, K.MODE_FRESH, np.empty(nr),
+        np.empty((N, max(n - 1, 0), 12)), np.empty((nr, nr + robot.n_inputs)), Phi,
+        np.empty((N, 13)), nsteps=sub, jac_steps=sub,
+        data=robot.engine.with_parameters(prms))
     return s, Y, Phi
 
 
@@ -424,7 +423,7 @@ def condensed_stiffness(robot, sol) -> tuple[NDArray[np.float64], int]:
 
 def _condense(robot, sol):
     """(condensed platform stiffness, unstable variations per rod, their arc lengths)."""
-    lay = robot._layout
+    lay = robot.engine.data
     prms = np.array([stability_parameters(p) for p in lay.prm])
     prms.setflags(write=False)  # as the layout's: the kernels' compiled signature
     s, Y, Phi = _transitions(robot, sol, prms)
@@ -435,7 +434,7 @@ def _condense(robot, sol):
     for i in range(lay.n_rods):
         joint = int(lay.joint[i])
         twist = bool(lay.reduced[i]) and joint == K.CLAMPED
-        c = condense_rod(Y[i], float(s[i, -1]) / nseg, prms[i], twist, robot._kern,
+        c = condense_rod(Y[i], float(s[i, -1]) / nseg, prms[i], twist, robot.engine.kernels,
                          transitions=Phi[i])
         negatives = c.negatives
         arcs.append(c.conjugate_arcs)

@@ -37,7 +37,7 @@ if TYPE_CHECKING:
     from ..robot import Robot
     from ..solution import Solution
 
-try:  # the Jacobian issue's module; until it lands, singularity crossing is not checked
+try:  # without analysis/jacobian.py the singularity crossing is not checked
     from .jacobian import singularity_measures as _singularity_measures
 except ImportError as _exc:  # pragma: no cover - depends on the tree
     if isinstance(_exc, ModuleNotFoundError) and _exc.name != f"{__package__}.jacobian":

@@ -59,9 +59,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..rod._kernels import CLAMPED
+from ..engine.kernels import CLAMPED
 from ..solution import Solution, SolverState
-from ..solve import NO_HISTORY, _apply, _column_units, _columns
+from ..solve import NO_HISTORY, _apply
 from . import jacobian as _jac
 from .jacobian import sensitivities, singularity_and_linearization
 from .stability import reduced_eigenvalues, segment_rod_index, stability_parameters
@@ -115,9 +115,9 @@ LIMITS: tuple[str, ...] = ("actuator_range", "joint_tilt", "strain_limit")
 # wavefront neighbour order (fixed: the result does not depend on anything else)
 _NEIGHBOURS: tuple[tuple[int, int], ...] = ((1, 0), (0, 1), (-1, 0), (0, -1))
 
-# The per-point path as it was before the linearisation hand-over (sensitivities() for the
-# singularity measures, the rod states for the strains, warm starts with the linearisation
-# the parent's own solve last factorised). Only for the benchmark's same-run comparison.
+# The reference per-point path (sensitivities() for the singularity measures, the rod states
+# for the strains, warm starts with the linearisation the parent's own solve last
+# factorised), for the benchmark's same-run comparison (docs/workspace.md "Performance").
 _REFERENCE_PATH = False
 
 
@@ -204,19 +204,14 @@ class WavefrontOptions:
     max_iterations : int
         Newton iterations per warm-started point (the centre's cold solve has 50).
     max_jacobians : int
-        Fresh Jacobian evaluations per warm-started point (default 8). Unloaded a point
-        reached from a neighbour needs at most one in almost all cases, under load 2-4
-        (keops-delta, 10 mm grid, whole height, Fz = 50 N: 1 327 of 1 372 reachable points
-        at most 4, 24 five, 21 six to nine), while the points beyond the reachable edge
-        otherwise spend up to 11 of them, with line searches, before they fail. 8 keeps every
-        reachable point unloaded and at Fx = 10 N + Fz = 50 N and 1 370 of 1 372 at
-        Fz = 50 N; 4 would lose 52 and 137 of them under those loads.
+        Fresh Jacobian evaluations per warm-started point (default 8: keeps nearly every
+        reachable point, also under load, and caps what the points beyond the reachable edge
+        spend before they fail; docs/workspace.md, Algorithm, step 3).
     stall_limit : int
         A warm-started point gives up when this many fresh Jacobians in a row each find
         the residual above 0.7 times the one at the fresh Jacobian before (the solver's
-        ``stall_limit``; 0: never). Beyond the reachable edge the residual stagnates at
-        ~1e-2 from the third fresh Jacobian on; reachable points fall 5-1000x per fresh
-        Jacobian. Default 2 (see docs/workspace.md for what it keeps and saves).
+        ``stall_limit``; 0: never). Default 2: beyond the reachable edge the residual
+        stagnates while a reachable point's falls (docs/workspace.md, Algorithm, step 3).
     max_radius : float or None
         Points farther than this from the axis are not solved (``grid_limit``); None: the
         longest rod plus the farthest rod base from the axis at home.
@@ -338,12 +333,12 @@ class _Point:
 
 def _input_bounds(robot) -> list[tuple[float, float]]:
     """The input ranges widened by 1e-12, as Python floats (memoised on the robot)."""
-    bounds = robot.__dict__.get("_workspace_input_bounds")
-    if bounds is None:
+    def build():
         lim = robot.input_limits
-        bounds = robot.__dict__["_workspace_input_bounds"] = list(zip(
-            (lim[:, 0] - 1e-12).tolist(), (lim[:, 1] + 1e-12).tolist(), strict=True))
-    return bounds
+        return list(zip((lim[:, 0] - 1e-12).tolist(), (lim[:, 1] + 1e-12).tolist(),
+                        strict=True))
+
+    return robot.engine.memo("workspace_input_bounds", build)
 
 
 def _limits_reason(robot, inputs: NDArray, joint_tilt: NDArray,
@@ -390,7 +385,7 @@ def _assess(robot, sol, parent: _Point | None, opts: WavefrontOptions,
             sing, lin = singularity_and_linearization(robot, sol)
             # the exact Jacobian just evaluated (the per-thread scratch of the measures)
             J = _jac._scratch(robot, _jac._constants(robot)).J
-            k_min = float(reduced_eigenvalues(J, robot._layout)[0])
+            k_min = float(reduced_eigenvalues(J, robot.engine.data)[0])
             Phi = None if lin is None else lin.Phi  # the exact evaluation's segment maps
             if lin is not None and handover and _PREDICT:
                 st = sol.state
@@ -467,12 +462,12 @@ def _max_strain(robot, sol, limits: tuple[str, ...]) -> NDArray[np.float64]:
     (they are computed for it anyway), else from the kernel's strains alone (no stresses)."""
     if _REFERENCE_PATH or "strain_limit" in limits:
         return np.array(sol.max_strain, dtype=float)
-    lay = robot._layout
+    lay = robot.engine.data
     st = sol.state
     _, _, length, _ = robot.base_frames(st.inputs)
     N, kp = lay.n_rods, lay.n_segments * lay.n_steps + 1
     strain = np.empty((N, kp))  # (the shapes and curvatures are not kept)
-    robot._kern.rod_shapes(st.nodes, length / lay.n_segments, lay.n_steps, lay.prm,
+    robot.engine.kernels.rod_shapes(st.nodes, length / lay.n_segments, lay.n_steps, lay.prm,
                            lay.outer_radius, np.empty((N, kp, 13)), strain, np.empty((N, kp, 3)))
     return strain.max(axis=1)
 
@@ -507,20 +502,14 @@ def _tangent(robot, lin, sol) -> tuple:
     c = _jac._constants(robot)
     J = _jac._scratch(robot, c).J
     Nz = c.Nz
-    icol = _columns(robot, "inverse")
-    units = _column_units(robot)[icol]
+    icol = robot.engine.columns("inverse")
+    units = robot.engine.column_units()[icol]
     LU, piv = lin.lu
     T = np.zeros((J.shape[1], 3))
-    if robot.backend == "numba":
-        ds = np.empty(len(icol))
-        for a in range(3):
-            robot._kern.lu_solve(LU, piv, -J[:, Nz + a], ds)
-            T[icol, a] = ds * units
-    else:  # the reference backend's linearisations are scipy LU factorisations
-        import scipy.linalg
-
-        T[icol] = scipy.linalg.lu_solve((LU, piv), -J[:, Nz:Nz + 3],
-                                        check_finite=False) * units[:, None]
+    ds = np.empty(len(icol))
+    for a in range(3):
+        robot.engine.kernels.lu_solve(LU, piv, -J[:, Nz + a], ds)
+        T[icol, a] = ds * units
     for a in range(3):
         T[Nz + a, a] = 1.0
     _, dpos, _, dlength = robot.base_frames(sol.state.inputs)
@@ -532,7 +521,7 @@ class _NoDefects:
     step is the tangent map of the segment chain, not a Newton step)."""
 
     def __init__(self, robot) -> None:
-        lay = robot._layout
+        lay = robot.engine.data
         self.defects = np.zeros((lay.n_rods, max(lay.n_segments - 1, 0), 12))
 
 
@@ -543,15 +532,9 @@ def _predicted(robot, parent, h: _Handover, d: NDArray):
     a linearisation (the solve starts with a fresh Jacobian there) and without solver
     history. A new Solution sharing the parent's other fields.
 
-    (Measured on keops-delta, see docs/workspace.md: better than the parent's state alone;
-    a Hermite start from the point opposite the parent, or a Jacobian extrapolated from
-    it, saved at most 0.2 iterations at 10 mm and cost iterations and points at 20-40 mm.
-    Chord steps with the parent's exact Jacobian contract by only 0.3-0.8 per step at
-    10 mm: a fresh Jacobian at the start costs less than the chord steps it saves.)
+    Why this start, and a fresh Jacobian there: docs/workspace.md "Warm start".
     """
-    zero = robot.__dict__.get("_workspace_no_defects")
-    if zero is None:
-        zero = robot.__dict__["_workspace_no_defects"] = _NoDefects(robot)
+    zero = robot.engine.memo("workspace_no_defects", lambda: _NoDefects(robot))
     st = _apply(robot, parent.state, h.tangent @ d, 1.0, "inverse", zero, h.dpos, h.dlength,
                 h.lin.Phi)
     st.lin = None  # a fresh Jacobian at the start (see _wavefront.plane_wavefront)
@@ -563,37 +546,37 @@ def _predicted(robot, parent, h: _Handover, d: NDArray):
 
 
 # the numba backend solves warm points with the compiled per-point steps
-# (pcmkit.rod._wavefront); False: the reference path (robot.inverse, _assess) for all
+# (pcmkit.analysis._wavefront); False: the reference path (robot.inverse, _assess) for all
 _COMPILED = True
 
 
 class _Compiled:
     """Constants and scratch buffers of the compiled wavefront for one robot and load (see
-    :mod:`pcmkit.rod._wavefront`); :meth:`plane` solves a plane after its seed."""
+    :mod:`pcmkit.analysis._wavefront`); :meth:`plane` solves a plane after its seed."""
 
     def __init__(self, robot, load: LoadCase, opts: WavefrontOptions) -> None:
-        from ..rod import _kernels as K
-        from ..rod import _wavefront as W
+        from ..engine import kernels as K
+        from ..engine import newton_settings
         from ..solve import (
             CHORD_CONTRACTION,
             DEFAULT_STEP_TOL,
             DEFAULT_TOL,
             MAX_ROTATION_STEP,
             STALL_RATIO,
-            _column_units_of_kind,
         )
+        from . import _wavefront as W
 
         self.W = W
         self.robot = robot
-        lay = self.lay = robot._layout
+        lay = self.lay = robot.engine.data
         c = self.c = _jac._constants(robot)
         N, S, n = lay.n_rods, lay.n_segments, robot.n_inputs
         nr = c.nr
         nc = len(c.icol)
-        self.cols = _columns(robot, "inverse")
-        self.units_ik = _column_units_of_kind(robot, "inverse")
-        self.units = _column_units(robot)
-        self.force = np.asarray(load.force, dtype=float) + lay.gravity_force
+        self.cols = robot.engine.columns("inverse")
+        self.units_ik = robot.engine.column_units("inverse")
+        self.units = robot.engine.column_units()
+        self.force = robot.engine.applied_force(np.asarray(load.force, dtype=float))
         self.moment = np.asarray(load.moment, dtype=float)
         self.opts = opts
         self.stresses = "strain_limit" in opts.limits
@@ -607,20 +590,14 @@ class _Compiled:
         # per-point Python is mostly argument passing)
         self.ps_const = (lay.rod_input, lay.Bm, lay.nz, lay.z_off, lay.Ls, self.zero_defects)
         self.ps_scratch = (self.full, self.dbase, self.dlen)
-        self.ns_const = (
-            1, self.cols, self.units_ik, lay.kind, lay.rod_input, lay.origin, lay.direction,
-            lay.normal, lay.arm, lay.rod_length, lay.base_q, lay.n_steps, lay.jac_steps,
-            lay.prm, lay.Bm, lay.nz, lay.z_off, lay.joint, lay.reduced, lay.attach,
-            lay.attach_R, self.force, self.moment, lay.Ls, DEFAULT_TOL, DEFAULT_STEP_TOL,
-            int(opts.max_iterations), int(opts.max_jacobians), int(opts.stall_limit),
-            STALL_RATIO, CHORD_CONTRACTION, MAX_ROTATION_STEP)
+        settings = newton_settings(DEFAULT_TOL, DEFAULT_STEP_TOL, opts.max_iterations,
+                                   opts.max_jacobians, opts.stall_limit, STALL_RATIO,
+                                   CHORD_CONTRACTION, MAX_ROTATION_STEP)
+        self.ns_const = (1, self.cols, self.units_ik, lay, self.force, self.moment, settings)
         self.pm_const = (
-            lay.kind, lay.rod_input, lay.origin, lay.direction, lay.normal, lay.arm,
-            lay.rod_length, lay.base_q, lay.n_steps, lay.prm, lay.Bm, lay.nz, lay.z_off,
-            lay.joint, lay.reduced, lay.attach, lay.attach_R, lay.joint_axis, self.force,
-            self.moment, lay.Ls, self.units, c.icol, c.u_fk, c.u_pose, c.n_principal,
-            lay.outer_radius, lay.section, self.stresses, self.jt_from_tangent,
-            _stability_parameters(robot), opts.stability == "fast")
+            lay, self.force, self.moment, self.units, c.icol, c.u_fk, c.u_pose, c.n_principal,
+            self.stresses, self.jt_from_tangent, _stability_parameters(robot),
+            opts.stability == "fast")
         self.pm_scratch = (
             e((nr, nr + n)), e((nr, nr)), np.zeros(nr, dtype=np.int64), e((6, n + 6)),
             e((n, c.n_principal)), e((6, 6)), e((4, n)), e((3, 3)), self.Js, e((N, kp, 13)),
@@ -643,7 +620,7 @@ class _Compiled:
     def plane(self, seed: _Point, hand: _Handover, z: float, r2: float
               ) -> tuple[dict[str, NDArray], Callable[[int, int], bool]]:
         """The wavefront of the plane at height ``z`` from its accepted ``seed`` (with its
-        hand-over) in compiled code (:func:`pcmkit.rod._wavefront.plane_wavefront`, called
+        hand-over) in compiled code (:func:`pcmkit.analysis._wavefront.plane_wavefront`, called
         for every ``_BUDGET`` points): the rows :func:`solve_plane` returns, the seed's
         first, and whether a grid point was visited."""
         W = self.W
@@ -723,9 +700,8 @@ def _with_linearization(sol, lin):
     if _REFERENCE_PATH or sol.state is None:
         return sol
     st = sol.state
-    # no extrapolated start from the solver's history: each point is one Newton solve from
-    # its parent (measured: a predictor with a fallback solve costs more here than it
-    # saves, the failing points pay twice)
+    # no solver history: a predicted start with a fallback solve costs more than it saves
+    # here, the failing points pay twice (docs/workspace.md "What does not pay")
     state = SolverState(st.nodes, st.position, st.rotation, st.inputs, st.layout_key,
                         st.lin if lin is None else lin, NO_HISTORY)
     new = object.__new__(Solution)  # dataclasses.replace without its per-field overhead
@@ -771,7 +747,7 @@ def _cold_solve(robot, position: Sequence[float], load: LoadCase, orientation):
 def _bisected(robot, direct, parent, h: _Handover, d: NDArray, origin: tuple, target: tuple,
               max_bisections: int, warm_kw: dict) -> tuple[Any, int, int, int]:
     """A warm step by ``d`` from ``parent`` (at ``origin``) whose direct solve failed, in
-    halves (as ``pcmkit.rod._wavefront._bisected_solve``, the same arithmetic): from the
+    halves (as ``pcmkit.analysis._wavefront._bisected_solve``, the same arithmetic): from the
     last converged sub-step a fraction of ``d`` further, started along the parent's
     tangent, the fraction halved after a failure down to 2^-max_bisections; the last
     sub-step lands exactly on ``target``. Returns the last solution and the iterations,
@@ -802,7 +778,7 @@ def _bisected(robot, direct, parent, h: _Handover, d: NDArray, origin: tuple, ta
 def _full_check(robot, opts: WavefrontOptions) -> bool:
     """Whether every point gets the full stability check: asked for, or a rod has a
     clamped tip with a free base twist (the segment-grid check does not handle it)."""
-    lay = robot._layout
+    lay = robot.engine.data
     return opts.stability == "full" or (
         opts.stability == "fast" and bool(np.any(lay.reduced.astype(bool)
                                                  & (lay.joint == CLAMPED))))
@@ -810,12 +786,12 @@ def _full_check(robot, opts: WavefrontOptions) -> bool:
 
 def _stability_parameters(robot) -> NDArray[np.float64]:
     """The rods' kernel parameters for the stability check (read-only; memoised)."""
-    prm = robot.__dict__.get("_workspace_stability_prm")
-    if prm is None:
-        prm = np.array([stability_parameters(p) for p in robot._layout.prm])
+    def build():
+        prm = np.array([stability_parameters(p) for p in robot.engine.data.prm])
         prm.setflags(write=False)
-        robot.__dict__["_workspace_stability_prm"] = prm
-    return prm
+        return prm
+
+    return robot.engine.memo("workspace_stability_prm", build)
 
 
 def loaded_home(robot, load: LoadCase):
@@ -831,7 +807,7 @@ def loaded_home(robot, load: LoadCase):
     >>> sol.converged, sol.stable, round(float(sol.position[2]), 3)
     (True, True, 0.464)
     """
-    memo = robot.__dict__.setdefault("_workspace_loaded_home", {})
+    memo = robot.engine.memo("workspace_loaded_home", dict)
     key = (tuple(float(v) for v in load.force), tuple(float(v) for v in load.moment))
     sol = memo.get(key)
     if sol is None:
@@ -1208,7 +1184,8 @@ def _run_task(task: tuple[str, float, LoadCase, WavefrontOptions]) -> tuple[str,
 def _pool_context():
     """Fork when this process runs a single thread (then nothing can hold a lock across the
     fork, and the workers start at once with the kernels loaded); otherwise forkserver (or
-    spawn where there is none): a new interpreter imports pcmkit (~0.8 s per worker)."""
+    spawn where there is none): a new interpreter imports pcmkit first (docs/workspace.md
+    "Parallel runs, resume")."""
     import multiprocessing as mp
 
     methods = mp.get_all_start_methods()
@@ -1419,8 +1396,8 @@ def _run_parallel(robot, todo: Sequence[tuple], njobs: int,
     """Solve the tasks in ``njobs`` lanes: ``njobs - 1`` worker processes and this process.
 
     This process already has the kernels loaded, so it solves planes from the first moment
-    while the workers start (a new process imports pcmkit and loads the compiled kernels:
-    ~0.8 s, a sixth of a whole keops-delta map at 10 mm). Tasks are handed out one at a
+    while the workers start (a new process imports pcmkit and loads the compiled kernels
+    first: docs/workspace.md "Parallel runs, resume"). Tasks are handed out one at a
     time from the given order to whichever lane is free; ``finished`` is called here, in
     this process's main thread, for every plane (any lane), so the store is written from
     one place only. A worker's exception is raised here after the pool is stopped.

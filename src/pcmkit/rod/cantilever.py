@@ -17,13 +17,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..design.schema import circular_shear_coefficient
+from ..engine import kernels as K
 from ..rotations import (
     matrix_from_quaternion,
     quaternion_from_rotation_vector,
     quaternion_multiply,
 )
 from ..solution import RodState
-from . import _kernels as K
 from .reference import quat_log
 from .stability import RodStability, cantilever_stability
 from .stress import von_mises_stress
@@ -129,7 +129,7 @@ def rod_parameters(bending_stiffness: float, torsional_stiffness: float,
                    axial_stiffness: float = np.inf, shear_stiffness: float = np.inf,
                    distributed_force: ArrayLike = (0.0, 0.0, 0.0),
                    model: str = "kirchhoff") -> NDArray[np.float64]:
-    """The kernel parameter vector of one rod (see :mod:`pcmkit.rod._kernels`).
+    """The kernel parameter vector of one rod (see :mod:`pcmkit.engine.kernels`).
 
     Examples
     --------

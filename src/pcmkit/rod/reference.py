@@ -1,4 +1,4 @@
-"""Plain-NumPy reference of :mod:`pcmkit.rod._kernels` (same layouts, same signatures).
+"""Plain-NumPy reference of :mod:`pcmkit.engine.kernels` (same layouts, same signatures).
 
 Written for reading, not for speed: matrices instead of unrolled loops, and the
 variational equations from a complex-step Jacobian of the right-hand side instead of the
@@ -194,11 +194,13 @@ def tip_rows(tip, p_plat, R_plat, attach, attach_R, joint, reduced, Ls):
 
 
 def robot_linearize(
-    nodes, seg_len, dseg_dinput, nsteps, jac_steps, prm, rod_input, dbase_dinput, Bm, nz,
-    z_off, joint, reduced, attach, attach_R, p_plat, R_plat, force, moment, Ls, n_inputs,
-    mode, res, defects, J, Phi_store, tips,
+    data, nodes, seg_len, dseg_dinput, nsteps, jac_steps, dbase_dinput, p_plat, R_plat,
+    force, moment, mode, res, defects, J, Phi_store, tips,
 ):
-    """Same contract as pcmkit.rod._kernels.robot_linearize."""
+    """Same contract as pcmkit.engine.kernels.robot_linearize."""
+    prm, rod_input, Bm, nz, z_off = data.prm, data.rod_input, data.Bm, data.nz, data.z_off
+    joint, reduced, attach, attach_R, Ls = (data.joint, data.reduced, data.attach,
+                                            data.attach_R, data.Ls)
     want_jac = mode == MODE_FRESH
     N, S = nodes.shape[0], nodes.shape[1]
     Nz = res.shape[0] - 6
@@ -284,7 +286,7 @@ def robot_linearize(
 
 
 def robot_update(nodes, Phi_store, defects, dz, dbase, dlen, Bm, nz, z_off, Ls, alpha):
-    """Same contract as pcmkit.rod._kernels.robot_update."""
+    """Same contract as pcmkit.engine.kernels.robot_update."""
     N, S = nodes.shape[0], nodes.shape[1]
     unscale = np.concatenate([np.ones(3), np.ones(3) / Ls, np.ones(3), Ls * np.ones(3)])
     for i in range(N):
@@ -303,7 +305,7 @@ def robot_update(nodes, Phi_store, defects, dz, dbase, dlen, Bm, nz, z_off, Ls, 
 
 
 def rod_shapes(nodes, seg_len, nsteps, prm, outer_radius, Y, strain, curvature):
-    """Same contract as pcmkit.rod._kernels.rod_shapes."""
+    """Same contract as pcmkit.engine.kernels.rod_shapes."""
     N, S = nodes.shape[0], nodes.shape[1]
     for i in range(N):
         parts = []
@@ -321,7 +323,7 @@ def rod_shapes(nodes, seg_len, nsteps, prm, outer_radius, Y, strain, curvature):
 
 
 def rod_stresses(Y, section, stress):
-    """Same contract as pcmkit.rod._kernels.rod_stresses."""
+    """Same contract as pcmkit.engine.kernels.rod_stresses."""
     from .stress import von_mises_stress
 
     for i in range(Y.shape[0]):
@@ -330,7 +332,7 @@ def rod_stresses(Y, section, stress):
 
 
 def predict_state(w, H, nodes, position, R, inputs):
-    """Weighted sum of packed states, unpacked (see pcmkit.rod._kernels.predict_state)."""
+    """Weighted sum of packed states, unpacked (see pcmkit.engine.kernels.predict_state)."""
     v = w @ H[len(H) - len(w):]
     n = nodes.size
     nodes[:] = v[:n].reshape(nodes.shape)
@@ -352,7 +354,7 @@ def predict_state(w, H, nodes, position, R, inputs):
 
 
 def solution_summary(R, tips, joint_axis, R_out, q_out, joint_tilt):
-    """Same contract as pcmkit.rod._kernels.solution_summary: the polar factor of R, its
+    """Same contract as pcmkit.engine.kernels.solution_summary: the polar factor of R, its
     quaternion (w >= 0), each rod's joint tilt from R_out joint_axis[i]; (parasitic, tilt)."""
     U, _, Vt = np.linalg.svd(R)  # the orthogonal polar factor
     Ro = U @ Vt
@@ -459,7 +461,7 @@ SV_LANES = 8
 
 
 def sv_work_size(m, n):
-    """Same contract as pcmkit.rod._kernels.sv_work_size."""
+    """Same contract as pcmkit.engine.kernels.sv_work_size."""
     return max(m, n) * min(m, n) + 12 * min(m, n) + 4 * SV_LANES + 2 * max(m, n)
 
 
@@ -480,3 +482,60 @@ def sv_extremes(A, work):
 def sv_all(A, work, out):
     """NumPy twin of the kernels' sv_all: the min(m, n) singular values, descending."""
     out[:] = _sv(A)
+
+
+KIND_LINEAR, KIND_ROTARY, KIND_FEED = 0, 1, 2
+CHORD_MAX_STEPS = 6.0
+
+
+def base_frames(inputs, data, pos, dpos, length, dlength):
+    """Same contract as pcmkit.engine.kernels.base_frames: the actuator kinematics of every
+    rod (``data`` a pcmkit.engine.RobotData)."""
+    rho = np.asarray(inputs, dtype=float)[data.rod_input]
+    kind = data.kind
+    linear, rotary, feed = kind == KIND_LINEAR, kind == KIND_ROTARY, kind == KIND_FEED
+    arm = data.arm[:, None]
+    c, s = np.cos(rho)[:, None], np.sin(rho)[:, None]
+    pos[:] = np.where(linear[:, None], data.origin + rho[:, None] * data.direction,
+                      data.origin + arm * (c * data.direction + s * data.normal))
+    dpos[:] = np.where(linear[:, None], data.direction,
+                       arm * (-s * data.direction + c * data.normal))
+    pos[feed] = data.origin[feed]
+    dpos[feed] = 0.0
+    length[:] = np.where(feed, rho, data.rod_length)
+    dlength[:] = np.where(feed, 1.0, 0.0)
+    assert np.all(linear | rotary | feed)
+
+
+def lu_factor(A, piv):
+    """Same contract as pcmkit.engine.kernels.lu_factor (LAPACK's getrf by scipy): A is
+    overwritten by its LU, ``piv`` by the row interchanges; False if a pivot is below
+    1e-14 times the largest entry of A."""
+    import scipy.linalg
+
+    amax = float(np.abs(A).max()) if A.size else 0.0
+    lu, p = scipy.linalg.lu_factor(A, check_finite=False)
+    A[:] = lu
+    piv[:] = p
+    return bool(np.all(np.abs(np.diag(lu)) > 1e-14 * amax))
+
+
+def lu_solve(LU, piv, b, x):
+    """Same contract as pcmkit.engine.kernels.lu_solve: x = A^-1 b from lu_factor's output."""
+    import scipy.linalg
+
+    x[:] = scipy.linalg.lu_solve((LU, piv), b, check_finite=False)
+
+
+def chord_too_slow(step, prev_step, step_tol, max_theta):
+    """Same contract as pcmkit.engine.kernels.chord_too_slow: refresh the Jacobian when chord
+    steps contract by more than ``max_theta`` per step, or would need more than
+    CHORD_MAX_STEPS further steps to reach ``step_tol``."""
+    if not prev_step < np.inf or prev_step <= 0.0:
+        return False
+    theta = step / prev_step
+    if theta >= max_theta:
+        return True
+    if step <= step_tol or theta <= 0.0:
+        return False
+    return float(np.log(step_tol / step) / np.log(theta)) > CHORD_MAX_STEPS

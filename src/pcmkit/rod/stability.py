@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..engine import kernels as K
 from ..rotations import matrix_from_quaternion
-from . import _kernels as K
 from .reference import hat as _hat
 
 __all__ = ["RodCondensation", "RodStability", "cantilever_stability", "condense_rod",
@@ -122,7 +122,7 @@ def stiffness_from_transition(Phi: NDArray, y_a: NDArray, y_b: NDArray) -> NDArr
     >>> y = np.zeros(13); y[3] = 1.0
     >>> S, y_b = segment_stiffness(y, 0.01, 1, prm)
     >>> Phi = np.empty((12, 13)); y_end = np.empty(13)
-    >>> from pcmkit.rod import _kernels as K
+    >>> from pcmkit.engine import kernels as K
     >>> K.integrate_with_transition(y, 0.01, 1, prm, y_end, Phi)
     >>> bool(np.allclose(stiffness_from_transition(Phi, y, y_end), S))
     True

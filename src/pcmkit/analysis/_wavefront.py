@@ -8,13 +8,13 @@ or compiled kernels one by one, the breadth-first walk in Python); with the numb
 
 * :func:`predict_start`: the start of a point's Newton solve, the parent's state moved
   along the tangent of the IK solution manifold;
-* ``_kernels.newton_solve`` from there, with a fresh Jacobian at the start;
+* ``kernels.newton_solve`` from there, with a fresh Jacobian at the start;
 * :func:`point_measures`: at a converged point, the exact Jacobian, the sensitivities'
   linear algebra, the singularity measures, the tangent and segment maps handed to the
   neighbours, the solution summary and the rod strains;
 * the stop checks of the reference path, in its order.
 
-All are compositions of the kernels in :mod:`pcmkit.rod._kernels` (same arithmetic).
+All are compositions of the kernels in :mod:`pcmkit.engine.kernels` (same arithmetic).
 tests/workspace/test_compiled_path.py keeps this path and the reference path in
 agreement.
 """
@@ -27,8 +27,8 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from . import _kernels as K
-from ._kernels import _JIT
+from ..engine import kernels as K
+from ..engine.kernels._base import _JIT
 
 # point_measures' status
 PM_OK = 0
@@ -386,9 +386,7 @@ def rod_indices(nodes, tips, Phi_all, seg, prm, sprm, joint, out):
 @njit(**_JIT)
 def point_measures(
     nodes, p_plat, R_plat, inputs, tips,
-    kind, rod_input, origin, direction, normal, arm, rod_length, base_q, nsteps, prm, Bm, nz,
-    z_off, joint, reduced, attach, attach_R, joint_axis, force, moment, Ls,
-    units, icol, u_fk, u_pose, k_principal, outer_radius, section, stresses, jt_from_tangent,
+    data, force, moment, units, icol, u_fk, u_pose, k_principal, stresses, jt_from_tangent,
     sprm, check_stability,
     R_out, q, joint_tilt, Phi, Ai, piv_ik, T, svT, max_strain, max_stress, dpos, dlength,
     rod_index, J, LU_fk, piv_fk, P, Tinv, Kst, dq, dpar, Js, Y, strain, curvature, stress, res,
@@ -408,18 +406,21 @@ def point_measures(
     an FK solve; otherwise from ``sensitivity_solve``, which also gives the FK determinant
     sign), and the largest strain (and, if ``stresses``, stress) of every rod from the rod
     states. Returns a PM_* status; the scalars are written in the SC_* order. Arguments:
-    the state and the rod tips, the layout and constants, the outputs kept by the caller
+    the state and the rod tips, the robot (pcmkit.engine.RobotData), the load (weight
+    included) and constants, the outputs kept by the caller
     (R_out ... rod_index; rod_index: each rod's unstable variations with the platform
     held, from :func:`rod_indices` with ``sprm``), then scratch
     (J ... scalars; the scalars are read after the call).
     """
+    nsteps, prm, nz, z_off, joint, Ls = (data.n_steps, data.prm, data.nz, data.z_off,
+                                         data.joint, data.Ls)
     N = nodes.shape[0]
     S = nodes.shape[1]
     nr = J.shape[0]
     n = J.shape[1] - nr
     Nz = nr - 6
     nc = icol.shape[0]
-    par, tilt = K.solution_summary(R_plat, tips, joint_axis, R_out, q, joint_tilt)
+    par, tilt = K.solution_summary(R_plat, tips, data.joint_axis, R_out, q, joint_tilt)
     R_plat[:, :] = R_out
     scalars[SC_PARASITIC] = par
     scalars[SC_TILT] = tilt
@@ -428,9 +429,7 @@ def point_measures(
     # the exact evaluation (base frames set from the inputs: the values the solver's own
     # evaluations left in the converged nodes)
     fresh = np.int64(K.MODE_FRESH)  # a runtime int: the solver's compiled _eval_into
-    frame = (kind, rod_input, origin, direction, normal, arm, rod_length, base_q)
-    rods = (nsteps, nsteps, prm, Bm, nz, z_off, joint, reduced, attach, attach_R, Ls, n, S)
-    ok, _ = K._eval_into(nodes, inputs, p_plat, R_plat, fresh, frame, rods, force, moment,
+    ok, _ = K._eval_into(nodes, inputs, p_plat, R_plat, fresh, data, nsteps, force, moment,
                          res, defects, J, Phi, tips2, pos, dpos, length, dlength, np.empty(2))
     if not ok:
         return PM_BAD_LENGTH
@@ -490,10 +489,10 @@ def point_measures(
     lo = svT[svT.shape[0] - 1]
     scalars[SC_JT_COND] = svT[0] / lo if lo > 0 else np.inf
     # rod strains (and stresses) from the states, as pcmkit.analysis.workspace._max_strain
-    K.rod_shapes(nodes, seg, nsteps, prm, outer_radius, Y, strain, curvature)
+    K.rod_shapes(nodes, seg, nsteps, prm, data.outer_radius, Y, strain, curvature)
     _nanmax_rows(strain, max_strain)
     if stresses:
-        K.rod_stresses(Y, section, stress)
+        K.rod_stresses(Y, data.section, stress)
         _nanmax_rows(stress, max_stress)
     if not regular:
         return PM_IK_SINGULAR
@@ -628,7 +627,7 @@ def plane_wavefront(
     The breadth-first walk of ``pcmkit.analysis.workspace.solve_plane`` (the same order,
     checks and stored values as its reference path): every accepted point's 4 neighbours
     (+x, +y, -x, -y) not yet seen are solved from the point's hand-over
-    (:func:`predict_start`, then ``_kernels.newton_solve`` from the predicted state with a
+    (:func:`predict_start`, then ``kernels.newton_solve`` from the predicted state with a
     fresh Jacobian there, then :func:`point_measures`), then checked in the reference path's
     order (determinant sign against the parent, condition number, J_T's smallest singular
     value against the parent's, actuator range, joint tilt, material limits); a reachable
@@ -728,9 +727,8 @@ def plane_wavefront(
             predict_start(h_nodes[ps], h_R[ps], h_inputs[ps], h_T[ps], d, h_Phi[ps],
                           h_dpos[ps], h_dlength[ps], *ps_const, nodes, R, inputs, *ps_scratch)
             position[0], position[1], position[2] = x, y, z
-            # the solve starts with a fresh (solver) Jacobian at the predicted start: the
-            # parent's exact one contracts chord steps by only 0.3-0.8 at 10 mm (by ~1e-3
-            # the fresh one), and under load a first chord step diverges
+            # a fresh (solver) Jacobian at the predicted start: chord steps with the parent's
+            # contract too slowly (docs/workspace.md "Warm start")
             valid[0] = 0
             K.newton_solve(nodes, position, R, inputs, *ns_const, Phi, LU, piv, valid, info,
                            tips)
