@@ -64,6 +64,7 @@ nav:
   - API reference:
       - pcmkit: api/pcmkit.md
       - pcmkit.design: api/design.md
+      - pcmkit.engine: api/engine.md
       - pcmkit.rod: api/rod.md
       - pcmkit.analysis: api/analysis.md
       - pcmkit.io: api/io.md

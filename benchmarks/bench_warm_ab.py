@@ -9,7 +9,9 @@ The revision is checked out into a temporary git worktree; each round runs the p
 a fresh interpreter per tree, alternating A, B (after one unmeasured run each, which
 compiles the kernels into each tree's cache). The paths: keops-delta 50 N, warm FK along a 1
 mm input path and warm IK in 1 mm steps on a circle of 20 mm radius, and the stewart-gough
-ICRA 2015 path (IK, +1 mm in y and z per solve, reversing every 100). Per path it prints the
+ICRA 2015 path (IK, +1 mm in y and z per solve, reversing every 100), and a compiled
+workspace plane of keops-delta at 50 N (z = 0.46 m, 10 mm grid; CPU time per grid point
+visited). Per path it prints the
 median over the rounds of the mean CPU time per solve (time.process_time: the machine is
 shared) and the ratio A / B. Not a test: it asserts nothing.
 """
@@ -64,6 +66,12 @@ def icra(k):
     state["sg"] = sg.inverse(p["p"], orientation=q, guess=state["sg"])
     assert state["sg"].converged
 out["stewart-gough ICRA path"] = timed(icra, 1000)
+from pcmkit.analysis.workspace import LoadCase, WavefrontOptions, solve_plane
+load, opts = LoadCase("Fz50", (0.0, 0.0, 50.0)), WavefrontOptions(0.01)
+solve_plane(keops, 0.46, load, opts)  # its seeds and memos
+t = time.process_time()
+rows = solve_plane(keops, 0.46, load, opts)
+out["keops 50 N plane, per point"] = (time.process_time() - t) / len(rows["i"])
 print(json.dumps(out))
 """
 

@@ -145,7 +145,7 @@ def test_every_design_field_is_documented():
     text = (DOCS / "design-files.md").read_text()
     models = [io._DesignFile, io._ModelFile, io._MaterialFile, io._SectionFile,
               io._LinearGuideFile, io._RotaryArmFile, io._RodFeedFile, io._RodFile,
-              io._DeltaFile]
+              io._DeltaFile, io._BodyFile]
     missing = [f"{m.__name__}.{name}" for m in models for name in m.model_fields
                if f"`{name}`" not in text and f"[{name}" not in text]
     assert not missing, f"fields not in docs/design-files.md: {missing}"

@@ -75,7 +75,12 @@ def potential_energy(robot, st: SolverState, force: NDArray) -> float:
             e += 0.5 * np.sum(nb * nb * lay.prm[i, 3:6], axis=1)
         e -= Y[i, :, 0:3] @ lay.prm[i, 6:9]
         V += float(np.sum(0.5 * (e[1:] + e[:-1]) * np.diff(s[i])))  # numpy 1.26 has no trapezoid
-    return V - float(robot.engine.applied_force(force) @ st.position)
+    d = robot.engine.data
+    if not d.has_com:
+        return V - float(robot.engine.applied_force(force) @ st.position)
+    # the load at the reference point, the platform's weight at its centre of mass
+    return (V - float(np.asarray(force, dtype=float) @ st.position)
+            - float(d.gravity_force @ (st.position + st.rotation @ d.platform_com)))
 
 
 def _rods_held(robot, st: SolverState, prob, ws, max_iterations: int = 40):

@@ -115,6 +115,9 @@ class Solution:
     tilt : float
         Angle between the platform normal and the vertical axis, rad.
     force, moment : (3,) external load at the platform reference point (N, N m).
+    weight, weight_moment : (3,) the weight of the platform and its bodies (N; zero without
+        ``model.self_weight``) and its moment about the reference point (N m; from the
+        centre of mass, ``Design.mass_properties``).
     rods : tuple of RodState
     tip_forces, tip_moments : (N, 3) n_i(L), m_i(L).
     joint_tilt : (N,) angle between each rod's tip tangent and its distal joint's mounting axis
@@ -156,6 +159,8 @@ class Solution:
     state: SolverState | None = field(default=None, repr=False, compare=False)
     stability_fn: Any = field(default=None, repr=False, compare=False)  # sol -> Stability
     events: tuple[str, ...] = ()
+    weight: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    weight_moment: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
 
     @cached_property
     def stability(self) -> Any:
@@ -230,9 +235,10 @@ class Solution:
         True
         """
         tips = np.array([r.position[-1] for r in self.rods])
-        f = self.tip_forces.sum(axis=0) - self.force
+        f = self.tip_forces.sum(axis=0) - self.force - self.weight
         arm = tips - self.position
-        mom = (np.cross(arm, self.tip_forces) + self.tip_moments).sum(axis=0) - self.moment
+        mom = ((np.cross(arm, self.tip_forces) + self.tip_moments).sum(axis=0) - self.moment
+               - self.weight_moment)
         return np.concatenate([f, mom])
 
     def to_dict(self) -> dict[str, Any]:

@@ -44,8 +44,8 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from .engine import NewtonSettings, newton_settings
 from .engine import kernels as K
-from .engine import newton_settings
 from .rotations import (
     matrix_from_quaternion,
     matrix_from_rotation_vector,
@@ -529,6 +529,11 @@ def _usable(lin, kind: str):
     return lin if (lin is not None and lin.kind == kind) else None
 
 
+# the compiled loop's settings by (tol, step_tol, max_iterations, max_jacobians, stall_limit):
+# a warm solve reuses its tuple instead of building one
+_SETTINGS: dict[tuple, NewtonSettings] = {}
+
+
 def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol: float,
                      step_tol: float, max_iterations: int,
                      fresh_start: bool = False) -> _NewtonResult:
@@ -551,9 +556,12 @@ def _newton_compiled(robot, st: SolverState, prob: _Problem, ws: _Workspace, tol
         valid = np.ones(1, dtype=np.int64)
     info = np.zeros(4)
     tips = np.zeros((lay.n_rods, 13))
-    settings = newton_settings(tol, step_tol, max_iterations, ws.max_jacobians,
-                               ws.stall_limit, STALL_RATIO, CHORD_CONTRACTION,
-                               MAX_ROTATION_STEP)
+    key = (tol, step_tol, max_iterations, ws.max_jacobians, ws.stall_limit)
+    settings = _SETTINGS.get(key)
+    if settings is None:
+        settings = _SETTINGS[key] = newton_settings(
+            tol, step_tol, max_iterations, ws.max_jacobians, ws.stall_limit, STALL_RATIO,
+            CHORD_CONTRACTION, MAX_ROTATION_STEP)
     K.newton_solve(
         st.nodes, st.position, st.rotation, st.inputs, 0 if prob.kind == "forward" else 1,
         cols, units, lay, robot.engine.applied_force(prob.force), prob.moment, settings,
@@ -1187,8 +1195,14 @@ def _build_solution(robot, res: _NewtonResult, prob: _Problem, iterations: int,
         moment=prob.moment.copy(), rod_data=data, tip_forces=tips[:, 7:10].copy(),
         tip_moments=tips[:, 10:13].copy(), joint_tilt=jt, strain_limit=lay.strain_limit,
         stress_limit=lay.stress_limit, design_name=robot.name, state=frozen,
-        stability_fn=_stability_of(robot),
+        stability_fn=_stability_of(robot), weight=lay.gravity_force,
+        weight_moment=(np.cross(R @ lay.platform_com, lay.gravity_force) if lay.has_com
+                       else _NO_MOMENT),
     )
+
+
+_NO_MOMENT = np.zeros(3)
+_NO_MOMENT.setflags(write=False)  # shared by the solutions whose weight acts at the reference
 
 
 def _stability_of(robot):

@@ -464,4 +464,7 @@ def _condense(robot, sol):
             H += T.T @ P @ T - np.outer(hxp, hxp) / hpp
         H[3:6, 3:6] += 0.5 * (np.outer(n, b) + np.outer(b, n)) - (n @ b) * np.eye(3)
         rod_index[i] = negatives
+    if lay.has_com:  # the weight at the centre of mass turns with the platform
+        W, rc = lay.gravity_force, sol.rotation_matrix @ lay.platform_com
+        H[3:6, 3:6] += (W @ rc) * np.eye(3) - 0.5 * (np.outer(W, rc) + np.outer(rc, W))
     return 0.5 * (H + H.T), rod_index, tuple(arcs)

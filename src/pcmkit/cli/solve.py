@@ -656,6 +656,11 @@ def _design_summary(design: Any) -> dict[str, Any]:
         "model": _fields(design.model),
         "gravity": design.gravity,
         "platform_mass": design.platform_mass,
+        "platform_com": design.platform_com,
+        "bodies": [{"name": b.name, "mass": b.mass, "position": b.position}
+                   for b in design.bodies],
+        "total_mass": design.mass_properties().mass,
+        "centre_of_mass": design.mass_properties().com.tolist(),
         "home_inputs": design.home_inputs,
         "home_inputs_deg": home_deg,
         "home_position": design.home_position,
@@ -730,6 +735,13 @@ def _design_text(s: dict[str, Any]) -> str:
     lines.append(
         f"gravity:    {_vec(s['gravity'])} m/s^2; platform mass {_num(s['platform_mass'])} kg"
     )
+    if s["bodies"] or any(s["platform_com"]):
+        names = ", ".join(f"{b['name']} {_num(b['mass'])} kg" for b in s["bodies"])
+        lines.append(
+            f"mass:       {_num(s['total_mass'])} kg in all"
+            + (f" (bodies: {names})" if names else "")
+            + f", centre of mass {_vec(s['centre_of_mass'])} m (platform frame)"
+        )
     if s["home_inputs"] is not None:
         home = f"inputs {_vec(s['home_inputs'])} ({', '.join(s['input_units'])})"
         if s["home_inputs_deg"] is not None:

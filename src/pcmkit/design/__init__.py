@@ -20,9 +20,11 @@ from .io import (
 )
 from .schema import (
     Actuator,
+    Body,
     Design,
     DesignError,
     LinearGuide,
+    MassProperties,
     Material,
     ModelOptions,
     RodFeed,
@@ -32,7 +34,9 @@ from .schema import (
 )
 
 __all__ = [
+    "Body",
     "Design",
+    "MassProperties",
     "Material",
     "Section",
     "RodSpec",

@@ -14,6 +14,8 @@ Generic form (all values SI; angles in rad except fields ending in ``_deg``)::
     notes = "which numbers are published, which are assumptions"
     gravity = [0.0, 0.0, 9.81]         # m/s^2, default [0, 0, 0]
     platform_mass = 0.0                # kg, default 0
+    platform_com = [0.0, 0.0, 0.0]     # m, platform frame: its centre of mass (default 0)
+    platform_inertia = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # kg m^2 about it: xx yy zz xy xz yz
     principal = "position"             # or "pose"; default from the number of inputs (3 / 6)
     home_inputs = [0.3, 0.3, 0.3]      # and/or home_position = [x, y, z] (+ home_orientation)
 
@@ -86,6 +88,7 @@ from .._files import publish
 from .schema import (
     IDENTITY_QUATERNION,
     Actuator,
+    Body,
     Design,
     DesignError,
     LinearGuide,
@@ -227,6 +230,16 @@ class _RodFile(_FileModel):
     joint_axis: UnitVec3 | None = None
 
 
+Vec6 = Annotated[list[SFloat], Field(min_length=6, max_length=6)]
+
+
+class _BodyFile(_FileModel):
+    name: Annotated[str, Strict(), Field(min_length=1)]
+    mass: NonNeg
+    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    inertia: Vec6 = Field(default_factory=lambda: [0.0] * 6)
+
+
 class _ModelFile(_FileModel):
     rod_model: Literal["kirchhoff", "cosserat"] = "kirchhoff"
     self_weight: SBool = False
@@ -267,6 +280,9 @@ class _DesignFile(_FileModel):
     notes: SStr = ""
     gravity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     platform_mass: NonNeg = 0.0
+    platform_com: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    platform_inertia: Vec6 = Field(default_factory=lambda: [0.0] * 6)
+    bodies: list[_BodyFile] = Field(default_factory=list)
     principal: Literal["position", "pose"] | None = None
     home_inputs: Annotated[list[SFloat], Field(min_length=1)] | None = None
     home_position: Vec3 | None = None
@@ -1112,6 +1128,15 @@ def _build(data: _DesignFile, source: str) -> Design:
         actuators = tuple(a for a in built if a is not None)
         rods = tuple(rod_list)
 
+    bodies = []
+    body_problems = _Problems()
+    for i, body in enumerate(data.bodies):
+        try:
+            bodies.append(Body(name=body.name, mass=body.mass, position=tuple(body.position),
+                               inertia=tuple(body.inertia)))
+        except DesignError as err:
+            body_problems.extend(f"bodies[{i}]", err)
+    body_problems.raise_if_any(source)
     model = data.model
     return Design(
         name=data.name,
@@ -1121,6 +1146,9 @@ def _build(data: _DesignFile, source: str) -> Design:
         rods=rods,
         gravity=data.gravity,
         platform_mass=data.platform_mass,
+        platform_com=tuple(data.platform_com),
+        platform_inertia=tuple(data.platform_inertia),
+        bodies=tuple(bodies),
         model=ModelOptions(
             rod_model=model.rod_model,
             self_weight=model.self_weight,
@@ -1500,6 +1528,8 @@ def design_to_toml(design: Design) -> str:
     put("principal", design.principal)
     put("gravity", design.gravity)
     put("platform_mass", design.platform_mass)
+    put("platform_com", design.platform_com)
+    put("platform_inertia", design.platform_inertia)
     if design.home_inputs is not None:
         put("home_inputs", design.home_inputs)
     if design.home_position is not None:
@@ -1578,6 +1608,12 @@ def design_to_toml(design: Design) -> str:
             lines[-1] += f"  # {math.degrees(rod.tilt_limit):g} deg"
         if rod.joint_axis is not None:
             put("joint_axis", rod.joint_axis)
+    for k, body in enumerate(design.bodies):
+        lines += ["", f"[[bodies]]  # index {k}"]
+        put("name", body.name)
+        put("mass", body.mass)
+        put("position", body.position)
+        put("inertia", body.inertia)
     return "\n".join(lines) + "\n"
 
 

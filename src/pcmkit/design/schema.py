@@ -39,6 +39,8 @@ __all__ = [
     "RodFeed",
     "RodSpec",
     "ModelOptions",
+    "Body",
+    "MassProperties",
     "Design",
     "circular_shear_coefficient",
     "IDENTITY_QUATERNION",
@@ -1082,6 +1084,98 @@ class ModelOptions:
         c.raise_if_any(prefix="model")
 
 
+def _inertia_problem(values: Sequence[float]) -> str | None:
+    """Why six numbers [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg m^2) are not an inertia tensor."""
+    J = inertia_matrix(values)
+    lam = np.linalg.eigvalsh(J)
+    scale = max(float(np.abs(lam).max()), 1e-300)
+    if lam[0] < -1e-9 * scale:
+        return (f"is not positive semidefinite (eigenvalues {', '.join(f'{x:.6g}' for x in lam)}"
+                " kg m^2)")
+    a, b, c = np.diag(J)
+    if a + b < c - 1e-9 * scale or a + c < b - 1e-9 * scale or b + c < a - 1e-9 * scale:
+        return (f"violates the triangle inequality of principal moments (Ixx, Iyy, Izz = "
+                f"{a:.6g}, {b:.6g}, {c:.6g} kg m^2): no mass distribution has them")
+    return None
+
+
+def inertia_matrix(values: Sequence[float]) -> NDArray[np.float64]:
+    """The symmetric 3 x 3 tensor of [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg m^2).
+
+    Examples
+    --------
+    >>> inertia_matrix([1, 2, 3, 0.1, 0, 0])[0].tolist()
+    [1.0, 0.1, 0.0]
+    """
+    xx, yy, zz, xy, xz, yz = (float(v) for v in values)
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+@dataclass(frozen=True, kw_only=True)
+class Body:
+    """A rigid body fixed to the platform (a sensor, a gripper, a payload).
+
+    Parameters
+    ----------
+    name : str
+    mass : float
+        kg, >= 0.
+    position : (float, float, float)
+        m, its centre of mass in the platform frame.
+    inertia : (float, float, float, float, float, float)
+        kg m^2, [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about its centre of mass in the platform
+        frame (positive semidefinite); default zero (a point mass).
+
+    Examples
+    --------
+    >>> Body(name="imu", mass=0.05, position=(0.0, 0.0, 0.01)).mass
+    0.05
+    """
+
+    name: str
+    mass: float
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inertia: tuple[float, float, float, float, float, float] = (0.0,) * 6
+
+    def __post_init__(self) -> None:
+        c = _Checker(self)
+        c.string("name", nonempty=True)
+        c.number("mass", ge=0.0)
+        c.vector("position", 3)
+        inertia = c.vector("inertia", 6)
+        if inertia is not None:
+            problem = _inertia_problem(inertia)
+            if problem:
+                c.add("inertia", problem)
+        c.raise_if_any()
+
+
+@dataclass(frozen=True)
+class MassProperties:
+    """The platform with its bodies as one rigid body (platform frame).
+
+    ``mass`` kg; ``com`` (3,) m, the centre of mass; ``inertia`` (3, 3) kg m^2 about it.
+    """
+
+    mass: float
+    com: NDArray[np.float64]
+    inertia: NDArray[np.float64]
+
+
+def _combine(parts: Sequence[tuple[float, Sequence[float], NDArray[np.float64]]]
+             ) -> MassProperties:
+    """One body of parts (mass, centre of mass, inertia about it): the parallel-axis sum."""
+    m = sum(p[0] for p in parts)
+    if m <= 0.0:
+        return MassProperties(0.0, np.zeros(3), np.zeros((3, 3)))
+    com = sum(p[0] * np.asarray(p[1], dtype=float) for p in parts) / m
+    J = np.zeros((3, 3))
+    for mi, ci, Ji in parts:
+        d = np.asarray(ci, dtype=float) - com
+        J += Ji + mi * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    return MassProperties(float(m), com, J)
+
+
 @dataclass(frozen=True, kw_only=True)
 class Design:
     """A complete, validated robot description (immutable).
@@ -1101,6 +1195,15 @@ class Design:
         mass).
     platform_mass : float
         kg, >= 0.
+    platform_com : (float, float, float)
+        m, the platform's centre of mass in the platform frame (default the reference point:
+        its weight then adds no moment).
+    platform_inertia : (float, float, float, float, float, float)
+        kg m^2, [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the platform's centre of mass, platform
+        frame (dynamics).
+    bodies : tuple of Body
+        Rigid bodies fixed to the platform (a sensor): their mass and centre of mass add to
+        the platform's (:meth:`mass_properties`).
     model : ModelOptions
     home_inputs : tuple of float or None
         One input per actuator, each within its limits.
@@ -1133,6 +1236,9 @@ class Design:
     rods: tuple[RodSpec, ...]
     gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)
     platform_mass: float = 0.0
+    platform_com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    platform_inertia: tuple[float, float, float, float, float, float] = (0.0,) * 6
+    bodies: tuple[Body, ...] = ()
     model: ModelOptions = field(default_factory=ModelOptions)
     home_inputs: tuple[float, ...] | None = None
     home_position: tuple[float, float, float] | None = None
@@ -1147,6 +1253,19 @@ class Design:
         c.string("notes")
         c.vector("gravity", 3)
         c.number("platform_mass", ge=0.0)
+        c.vector("platform_com", 3)
+        inertia = c.vector("platform_inertia", 6)
+        if inertia is not None:
+            problem = _inertia_problem(inertia)
+            if problem:
+                c.add("platform_inertia", problem)
+        bodies = self._tuple_of(c, "bodies", Body)
+        if bodies:
+            names = [b.name for b in bodies]
+            for k, name in enumerate(names):
+                if names.index(name) != k:
+                    c.add(f"bodies[{k}].name", f"{name!r} is used by bodies[{names.index(name)}]"
+                          " too: names must be unique")
         if not isinstance(self.model, ModelOptions):
             c.add("model", f"expected ModelOptions, got {_type_name(self.model)}")
         actuators = self._tuple_of(c, "actuators", Actuator)
@@ -1223,6 +1342,24 @@ class Design:
             if need is not None and n_inputs != need:
                 c.add("principal", f"{principal!r} needs {need} inputs, the design has {n_inputs}")
         c.raise_if_any(self.source)
+
+    def mass_properties(self) -> MassProperties:
+        """The platform and its bodies as one rigid body: total mass, centre of mass and
+        inertia about it (platform frame).
+
+        Examples
+        --------
+        >>> from dataclasses import replace
+        >>> from pcmkit.design import load_builtin
+        >>> d = replace(load_builtin("keops-delta"), platform_mass=0.1,
+        ...             bodies=(Body(name="imu", mass=0.1, position=(0.0, 0.0, 0.02)),))
+        >>> mp = d.mass_properties()
+        >>> round(mp.mass, 6), mp.com.round(6).tolist()
+        (0.2, [0.0, 0.0, 0.01])
+        """
+        parts = [(self.platform_mass, self.platform_com, inertia_matrix(self.platform_inertia))]
+        parts += [(b.mass, b.position, inertia_matrix(b.inertia)) for b in self.bodies]
+        return _combine(parts)
 
     def _tuple_of(self, c: _Checker, name: str, cls: type) -> tuple[Any, ...] | None:
         """Coerce field ``name`` to a tuple of ``cls``; None (problems added) if it is not."""

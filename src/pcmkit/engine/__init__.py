@@ -72,6 +72,9 @@ class Engine:
         self.input_units = tuple("rad" if isinstance(a, RotaryArm) else "m"
                                  for a in design.actuators)
         self._memo: dict[Any, Any] = {}
+        # the solver asks for these on every solve: plain dicts, no key tuples
+        self._columns: dict[str, NDArray[np.int64]] = {}
+        self._units: dict[str | None, NDArray[np.float64]] = {}
 
     def __repr__(self) -> str:
         return f"Engine({self.design.name!r}, backend={self.backend!r})"
@@ -211,7 +214,11 @@ class Engine:
         >>> pcmkit.load_design("keops-delta").engine.columns("inverse")[-3:].tolist()
         [42, 43, 44]
         """
-        return self.memo(("columns", kind), lambda: self._columns_of(kind))
+        cols = self._columns.get(kind)
+        if cols is None:
+            cols = self._columns[kind] = self._columns_of(kind)
+            cols.setflags(write=False)
+        return cols
 
     def _columns_of(self, kind: str) -> NDArray[np.int64]:
         Nz = self.data.n_z
@@ -234,10 +241,13 @@ class Engine:
         >>> float(e.column_units()[3]) == e.data.Ls   # a moment unknown: N m per scaled N
         True
         """
-        if kind is None:
-            return self.memo("column_units", self._column_units_of)
-        return self.memo(("column_units", kind),
-                         lambda: self.column_units()[self.columns(kind)])
+        units = self._units.get(kind)
+        if units is None:
+            units = (self._column_units_of() if kind is None
+                     else self.column_units()[self.columns(kind)])
+            units.setflags(write=False)
+            self._units[kind] = units
+        return units
 
     def _column_units_of(self) -> NDArray[np.float64]:
         d = self.data

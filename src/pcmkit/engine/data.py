@@ -84,6 +84,10 @@ class RobotData(NamedTuple):
     outer_radius: NDArray[np.float64]  # (N,) NaN if unknown
     stiffness: NDArray[np.float64]    # (N, 3): EI, EI, GJ
     gravity_force: NDArray[np.float64]  # (3,) platform weight (N), zero without self-weight
+    platform_com: NDArray[np.float64]   # (3,) its centre of mass, platform frame (m)
+    has_com: int                        # 1 if the weight has a moment about the reference point
+    platform_mass: float                # kg, the platform with its bodies
+    platform_inertia: NDArray[np.float64]  # (3, 3) about the centre of mass, platform frame
     section: NDArray[np.float64]      # (N, 4): area, I, J (= GJ/G), outer radius (NaN if unknown)
     strain_limit: NDArray[np.float64]  # (N,) NaN if none
     stress_limit: NDArray[np.float64]  # (N,) NaN if none
@@ -216,11 +220,15 @@ def compile_design(design: Design) -> RobotData:
     if not lengths:
         lengths = [float(np.mean([a.home for a in design.actuators]))]
     Ls = float(np.mean(lengths))
-    wplat = design.platform_mass * g if opts.self_weight else np.zeros(3)
+    mp = design.mass_properties()
+    wplat = mp.mass * g  # the platform's weight whatever self_weight says (the rods' only)
     wplat = np.ascontiguousarray(wplat, dtype=float)
+    com = np.ascontiguousarray(mp.com, dtype=float)
+    inertia = np.ascontiguousarray(mp.inertia, dtype=float)
+    has_com = int(bool(np.any(com != 0.0)) and bool(np.any(wplat != 0.0)))
     for a in (prm, Bm, nz, z_off, joint, reduced, attach, attach_R, joint_axis, base_q,
               rod_input, rod_length, kind, origin, direction, normal, arm, outer, stiff,
-              section, strain_limit, stress_limit, wplat):
+              section, strain_limit, stress_limit, wplat, com, inertia):
         a.setflags(write=False)  # shared by every solve; one array type per kernel argument
     return RobotData(
         n_rods=N, n_segments=opts.segments, n_inputs=len(design.actuators),
@@ -231,5 +239,6 @@ def compile_design(design: Design) -> RobotData:
         rod_length=rod_length, Ls=Ls,
         kind=kind, origin=origin, direction=direction, normal=normal, arm=arm,
         outer_radius=outer, stiffness=stiff, gravity_force=wplat, section=section,
-        strain_limit=strain_limit, stress_limit=stress_limit,
+        strain_limit=strain_limit, stress_limit=stress_limit, platform_com=com,
+        has_com=has_com, platform_mass=float(mp.mass), platform_inertia=inertia,
     )

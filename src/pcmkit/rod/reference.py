@@ -210,6 +210,9 @@ def robot_linearize(
         J[:] = 0.0
     fsum = -np.asarray(force, dtype=float)
     msum = -np.asarray(moment, dtype=float)
+    if data.has_com:  # the weight at the centre of mass
+        rc = R_plat @ data.platform_com
+        msum = msum - np.cross(rc, data.gravity_force)
     Phi = np.zeros((12, 13))
     for i in range(N):
         A = np.hstack([np.eye(12), np.zeros((12, 1))])
@@ -277,6 +280,9 @@ def robot_linearize(
         J[Nz:, zo:zo + nzi] = Q @ Az
         J[Nz:, Nz + 6 + ji] += Q @ Ain
         J[Nz + 3:Nz + 6, Nz:Nz + 3] += hat(n) / Ls
+    if want_jac and data.has_com:
+        W = data.gravity_force
+        J[Nz + 3:, Nz + 3:Nz + 6] += -hat(W) @ hat(rc) / Ls
     res[Nz:Nz + 3] = fsum
     res[Nz + 3:] = msum / Ls
     if mode != MODE_RESIDUAL:

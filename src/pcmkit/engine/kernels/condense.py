@@ -298,6 +298,14 @@ def robot_linearize(
     for a in range(3):
         eq[a] = -force[a]
         eq[3 + a] = -moment[a]
+    W, com = data.gravity_force, data.platform_com
+    rc = np.zeros(3)
+    if data.has_com:  # the weight acts at the centre of mass, rc = R_P c from the reference point
+        for a in range(3):
+            rc[a] = R_plat[a, 0] * com[0] + R_plat[a, 1] * com[1] + R_plat[a, 2] * com[2]
+        eq[3] -= rc[1] * W[2] - rc[2] * W[1]
+        eq[4] -= rc[2] * W[0] - rc[0] * W[2]
+        eq[5] -= rc[0] * W[1] - rc[1] * W[0]
     for i in range(N):
         lc_end = 13 if dseg_dinput[i] != 0.0 else 12  # A's columns 6 <= j < lc_end
         # ---- integrate the segments, accumulate the tip linearisation
@@ -417,6 +425,12 @@ def robot_linearize(
         J[Nz + 4, Nz + 2] += -n[0] / Ls
         J[Nz + 5, Nz + 0] += -n[1] / Ls
         J[Nz + 5, Nz + 1] += n[0] / Ls
+    if data.has_com and mode == MODE_FRESH:
+        # d(-(rc x W))/d phi_P = (W . rc) I - rc W^T (rc turns with the platform: d rc = dphi x rc)
+        wr = W[0] * rc[0] + W[1] * rc[1] + W[2] * rc[2]
+        for a in range(3):
+            for b in range(3):
+                J[Nz + 3 + a, Nz + 3 + b] += ((wr if a == b else 0.0) - rc[a] * W[b]) / Ls
     # scale the moment balance; apply to the platform-load part too
     for a in range(3, 6):
         eq[a] /= Ls
