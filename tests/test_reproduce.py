@@ -127,3 +127,24 @@ def test_solver_noise_is_drawn_on_a_fixed_scale():
     assert quat.get_ylim() == pytest.approx((-QUATERNION_SCALE, QUATERNION_SCALE))
     assert angle.get_ylim() == pytest.approx((0.0, ANGLE_SCALE_DEG))
     assert any("model resolution" in t.get_text() for t in quat.get_legend().get_texts())
+
+
+def test_report_shows_what_the_imus_weight_changes(quick_run):
+    """The IMU's mass is not published: the report shows the effect of each assumed mass
+    on the Figs. 12-14 motions and the Fig. 8 loads, and the effect grows with the mass."""
+    out, _ = quick_run
+    report = (out / "report.md").read_text()
+    assert "### The IMU's weight (Figures 8 and 12-14)" in report
+    imu = json.loads((out / "numbers.json").read_text())["imu"]
+    rows = imu["masses"]
+    assert [r["mass_kg"] for r in rows] == sorted(r["mass_kg"] for r in rows) and len(rows) >= 2
+    for r in rows:
+        assert all(m["converged"] for m in r["motions"].values())
+        assert r["motions"]["z"]["max_change_euler_angle_deg"] < 1e-6  # Z stays a translation
+        assert r["load_cases"]["Fz10"]["weight_share_of_load"] == pytest.approx(
+            r["weight_n"] / 10.0)
+    for key in ("max_change_euler_angle_deg", "max_change_inputs_mm"):
+        along_x = [r["motions"]["x"][key] for r in rows]
+        assert along_x[0] > 0 and along_x == sorted(along_x), (key, along_x)
+    shift = [r["load_cases"]["Fz10"]["platform_shift_mm"] for r in rows]
+    assert shift[0] > 0 and shift == sorted(shift)

@@ -120,6 +120,11 @@ class ReproduceSettings:
         return cls(False, 0.01, 0.01, 0.05, None, 100.0, 0.03, ELLIPSOID_DESIGNS, jobs)
 
 
+#: Masses assumed for the paper's IMU (an MTi-680 "at the center of the moving platform", its
+#: mass not published), kg: the reproduction shows their effect instead of picking one.
+IMU_MASSES: tuple[float, ...] = (0.01, 0.05, 0.1)
+
+
 @dataclass
 class FigureRecord:
     """One regenerated figure: what it shows, its files and where its numbers come from.
@@ -407,9 +412,10 @@ def _figures_12_14(out: Path, settings: ReproduceSettings, rec: Reproduction) ->
     robot = load_design(name)
     centre = workspace_centre(robot)
     numbers = {}
+    paths, trajs = {}, {}
     for fig, axis in ((12, "z"), (13, "x"), (14, "y")):
-        path = line(centre, axis, amplitude=settings.amplitude)
-        traj = solve_trajectory(robot, path, rate=settings.rate)
+        path = paths[axis] = line(centre, axis, amplitude=settings.amplitude)
+        traj = trajs[axis] = solve_trajectory(robot, path, rate=settings.rate)
         image = f"fig{fig}_line-{axis}_{name}.png"
         data = f"fig{fig}_line-{axis}_{name}.csv"
         if traj.all_converged:
@@ -450,6 +456,50 @@ def _figures_12_14(out: Path, settings: ReproduceSettings, rec: Reproduction) ->
             f"pcmkit trajectory {name} p.csv --rate {settings.rate:g} --out {data}`"))
     rec.numbers["figures12_14"] = {"design": name, "amplitude_m": settings.amplitude,
                                    "centre": centre.tolist(), "motions": numbers}
+    rec.numbers["imu"] = _imu_effect(robot, paths, trajs, settings)
+
+
+def _imu_effect(robot: Any, paths: dict, trajs: dict, settings: ReproduceSettings
+                ) -> dict[str, Any]:
+    """What the IMU's weight changes, for each assumed mass (IMU_MASSES): the Figs. 12-14
+    motions solved again with the sensor as a body at the platform centre, and the Fig. 8
+    load cases Fz = 10 N and 50 N at the loaded home pose (the weight adds m g to Fz)."""
+    import dataclasses
+
+    from .analysis.trajectory import solve_trajectory
+    from .analysis.workspace import LoadCase, loaded_home
+    from .design import Body
+    from .robot import Robot
+
+    g = float(np.linalg.norm(robot.design.gravity))
+    base = {fz: loaded_home(robot, LoadCase(f"Fz{fz:g}", (0.0, 0.0, fz))) for fz in (10.0, 50.0)}
+    out: dict[str, Any] = {"position": [0.0, 0.0, 0.0], "gravity_m_s2": g, "masses": []}
+    for m in IMU_MASSES:
+        heavy = Robot(dataclasses.replace(
+            robot.design, bodies=(Body(name="imu", mass=m, position=(0.0, 0.0, 0.0)),)))
+        row: dict[str, Any] = {"mass_kg": m, "weight_n": m * g, "motions": {}, "load_cases": {}}
+        for axis, path in paths.items():
+            t = solve_trajectory(heavy, path, rate=settings.rate)
+            t0 = trajs[axis]
+            row["motions"][axis] = {
+                "converged": t.all_converged,
+                "max_euler_angle_deg": float(np.nanmax(np.degrees(t.parasitic_angle))),
+                "max_change_euler_angle_deg": float(np.nanmax(np.abs(np.degrees(
+                    t.parasitic_angle - t0.parasitic_angle)))),
+                "max_change_tilt_deg": float(np.nanmax(np.abs(np.degrees(t.tilt - t0.tilt)))),
+                "max_change_inputs_mm": float(np.nanmax(np.abs(t.inputs - t0.inputs)) * 1e3),
+            }
+        for fz, sol0 in base.items():
+            sol = loaded_home(heavy, LoadCase(f"Fz{fz:g}", (0.0, 0.0, fz)))
+            row["load_cases"][f"Fz{fz:g}"] = {
+                "converged": bool(sol.converged and sol0.converged),
+                "weight_share_of_load": m * g / fz,
+                "platform_shift_mm": float(np.linalg.norm(sol.position - sol0.position) * 1e3),
+                "change_parasitic_angle_deg": float(np.degrees(
+                    abs(sol.parasitic_angle - sol0.parasitic_angle))),
+            }
+        out["masses"].append(row)
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -593,6 +643,31 @@ def _report(rec: Reproduction, designs: dict[str, str]) -> str:
                   "discretisation 8 times finer) marked: below that the curves are noise.",
                   "", "The paper's measured errors (IMU) cannot be reproduced: no recordings "
                   "ship with it (`pcmkit compare` does that with a log).", ""]
+    if "imu" in n:
+        t = n["imu"]
+        lines += ["### The IMU's weight (Figures 8 and 12-14)", "",
+                  "The paper's prototype carries an MTi-680 IMU \"at the center of the moving "
+                  "platform\" and names its weight as one cause of the measured differences; "
+                  "its mass is not published. The reproduction assumes none in the figures "
+                  "above and shows here what "
+                  + ", ".join(f"{r['mass_kg'] * 1e3:g} g" for r in t["masses"])
+                  + " at the platform centre change (a body in the design: `[[bodies]]`, "
+                  "docs/design-files.md; at the reference point its weight adds m g to the "
+                  "load and no moment).", "",
+                  "| IMU mass | weight (N) | Figs. 12-14: max change of the Euler angle "
+                  "(deg) Z / X / Y | of the tilt (deg) | of the inputs (mm) | Fig. 8 "
+                  "(Fz = 10 N, 50 N): weight / load | platform shift at the loaded home (mm) "
+                  "|", "|---|---|---|---|---|---|---|"]
+        for r in t["masses"]:
+            mo, lc = r["motions"], r["load_cases"]
+            lines.append(
+                f"| {r['mass_kg'] * 1e3:g} g | {_f(r['weight_n'])} | "
+                + " / ".join(_f(mo[a]["max_change_euler_angle_deg"], ".2g") for a in mo)
+                + " | " + " / ".join(_f(mo[a]["max_change_tilt_deg"], ".2g") for a in mo)
+                + " | " + " / ".join(_f(mo[a]["max_change_inputs_mm"], ".2g") for a in mo)
+                + " | " + ", ".join(f"{lc[k]['weight_share_of_load'] * 100:.2g} %" for k in lc)
+                + " | " + ", ".join(_f(lc[k]["platform_shift_mm"], ".3g") for k in lc) + " |")
+        lines.append("")
     lines += ["## Assumed parameters", "",
               "The paper publishes only the rod length (0.7 m), the material (Nitinol), the "
               "guide stroke (0.6 m) and the test speed; every other number is assumed. The "
@@ -600,8 +675,9 @@ def _report(rec: Reproduction, designs: dict[str, str]) -> str:
     for name, notes in designs.items():
         lines += [f"- **{name}**: {notes}"]
     lines += ["", "Also assumed by this reproduction: the pose of Figure 4 (the home inputs, no "
-              f"load), the line amplitude ({s.amplitude * 1e3:g} mm) and that the motions are "
-              "unloaded.", ""]
+              f"load), the line amplitude ({s.amplitude * 1e3:g} mm), that the motions are "
+              "unloaded and that the platform is massless (the IMU's effect: its own "
+              "section above).", ""]
     return "\n".join(lines)
 
 
