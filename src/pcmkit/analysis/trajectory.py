@@ -460,6 +460,8 @@ class Trajectory:
     path: TimedPath
     notes: tuple[str, ...] = ()
     solutions: tuple[Solution, ...] | None = field(default=None, repr=False)
+    inertial_force: NDArray[np.float64] | None = None
+    inertial_moment: NDArray[np.float64] | None = None
 
     @property
     def n_points(self) -> int:
@@ -527,6 +529,8 @@ class Trajectory:
                             if np.any(np.isfinite(self.inputs[:, i])) else None
                             for i in range(self.inputs.shape[1])],
             "max_parasitic_angle_deg": _deg(peak(self.parasitic_angle)),
+            "max_inertial_force_n": (None if self.inertial_force is None
+                                     else peak(np.linalg.norm(self.inertial_force, axis=1))),
             "max_tilt_deg": _deg(peak(self.tilt)),
             "max_strain": peak(self.max_strain),
             "mean_iterations": (float(np.mean(self.iterations[self.converged]))
@@ -606,6 +610,72 @@ def _targets(path: TimedPath, t: NDArray[np.float64], interpolation: str):
     return values, q
 
 
+@dataclass(frozen=True)
+class _Inertia:
+    """The d'Alembert load along a platform path (see solve_trajectory's ``inertial``)."""
+
+    mass: float
+    com: NDArray[np.float64]          # (3,) platform frame
+    acceleration: NDArray[np.float64]  # (K, 3) of the reference point
+    omega: NDArray[np.float64] | None  # (K, 3) prescribed angular velocity (pose paths)
+    alpha: NDArray[np.float64] | None  # (K, 3) and acceleration
+    inertia: NDArray[np.float64]      # (3, 3) about the centre of mass, platform frame
+
+    def loads(self, k: int, R: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+        """(force, moment about the reference point) at point k with platform rotation R."""
+        rc = R @ self.com
+        a = self.acceleration[k]
+        moment = np.zeros(3)
+        if self.omega is not None and self.alpha is not None:
+            w, al = self.omega[k], self.alpha[k]
+            a = a + np.cross(al, rc) + np.cross(w, np.cross(w, rc))
+            Iw = R @ self.inertia @ R.T
+            moment = -(Iw @ al + np.cross(w, Iw @ w))
+        force = -self.mass * a
+        return force, moment + np.cross(rc, force)
+
+    def solve(self, robot, k, target, orientation, f, m, guess, passes: int = 4):
+        """The IK at point k with the inertial load of the solved rotation (re-solved while
+        the load's moment about the reference point still changes)."""
+        from ..rotations import matrix_from_quaternion
+
+        if orientation is not None:  # prescribed
+            R = matrix_from_quaternion(np.asarray(orientation, dtype=float))
+        elif guess is not None and guess.converged:
+            R = guess.rotation_matrix
+        else:
+            R = robot.home_solution().rotation_matrix
+        fi, mi = self.loads(k, R)
+        sol = None
+        for _ in range(passes):
+            sol = robot.inverse(target, orientation=orientation, force=f + fi, moment=m + mi,
+                                guess=guess if sol is None else sol, enforce_limits=False)
+            if not sol.converged:
+                break
+            fi2, mi2 = self.loads(k, sol.rotation_matrix)
+            if np.abs(mi2 - mi).max() <= 1e-12 * max(1.0, float(np.abs(mi).max())):
+                break
+            fi, mi = fi2, mi2
+        assert sol is not None
+        return sol, fi, mi
+
+
+def _inertial_loads(robot, targets: NDArray, q_targets: NDArray | None, dt: float) -> _Inertia:
+    from ..rotations import matrix_from_quaternion
+
+    mp = robot.design.mass_properties()
+    acc = _derivative(_derivative(targets, dt), dt)
+    omega = alpha = None
+    if q_targets is not None:
+        R = np.array([matrix_from_quaternion(q) for q in q_targets])
+        dR = _derivative(R.reshape(len(R), 9), dt).reshape(R.shape)
+        W = dR @ np.transpose(R, (0, 2, 1))  # hat(omega), global frame
+        omega = 0.5 * np.stack([W[:, 2, 1] - W[:, 1, 2], W[:, 0, 2] - W[:, 2, 0],
+                                W[:, 1, 0] - W[:, 0, 1]], axis=1)
+        alpha = _derivative(omega, dt)
+    return _Inertia(mp.mass, mp.com, acc, omega, alpha, mp.inertia)
+
+
 def _derivative(y: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
     if y.shape[0] < 2:
         return np.zeros_like(y)
@@ -619,7 +689,7 @@ def solve_trajectory(robot: Robot, path: TimedPath, force: ArrayLike | None = No
                      singularity_every: int = 10,
                      max_consecutive_failures: int = 5,
                      progress: Callable[[int, int], None] | None = None,
-                     keep_solutions: bool = False) -> Trajectory:
+                     keep_solutions: bool = False, inertial: bool = False) -> Trajectory:
     """Solve FK or IK at every controller tick along a path, each warm-started (continuation).
 
     The path is interpolated at ``t0 + k / rate`` (k = 0, 1, ...; the last tick is the
@@ -658,6 +728,16 @@ def solve_trajectory(robot: Robot, path: TimedPath, force: ArrayLike | None = No
         ``progress(done, total)`` after every point.
     keep_solutions : bool
         Keep every :class:`~pcmkit.Solution` (memory: rod states of every point).
+    inertial : bool
+        Add the platform's quasi-static inertial load (d'Alembert) to the load at every
+        point: the force -m a_c at the centre of mass of the platform and its bodies
+        (``Design.mass_properties``), a_c from the path's second derivative (central
+        differences at the rate), and for pose paths the moment -(I alpha + omega x I
+        omega) of the prescribed rotation. Its moment about the reference point uses the
+        solved rotation (re-solved until consistent). Position paths of 3-input robots
+        leave out the parasitic rotation's own inertia (second order). Platform paths only
+        (a path of inputs has no prescribed acceleration). The loads are in
+        :attr:`Trajectory.inertial_force` and :attr:`Trajectory.inertial_moment`.
 
     Returns
     -------
@@ -711,6 +791,22 @@ def solve_trajectory(robot: Robot, path: TimedPath, force: ArrayLike | None = No
     notes: list[str] = []
     if kind == "inverse" and principal == "pose" and path.orientation is None:
         notes.append("the path gives no orientation: the design's home orientation was used")
+    inertia = None
+    if inertial:
+        if kind != "inverse":
+            raise ValueError("inertial: a path of actuator inputs prescribes no platform "
+                             "acceleration; give a platform path (positions)")
+        inertia = _inertial_loads(robot, targets, q_targets, dt)
+        if inertia.mass == 0.0:
+            notes.append("inertial: the design's platform is massless (platform_mass and "
+                         "[[bodies]]): no inertial load")
+        else:
+            notes.append(f"inertial: the d'Alembert load of {inertia.mass:.4g} kg at its "
+                         "centre of mass added at every point"
+                         + ("" if q_targets is not None else
+                            " (the parasitic rotation's own inertia left out)"))
+    f_in = np.zeros((K, 3))
+    m_in = np.zeros((K, 3))
     if singularity == "auto":
         measure = _singularity_measures
         if measure is None:
@@ -769,10 +865,14 @@ def solve_trajectory(robot: Robot, path: TimedPath, force: ArrayLike | None = No
         if kind == "forward":
             sol = robot.forward(targets[k], force=f, moment=m, guess=guess,
                                 enforce_limits=False)
-        else:
+        elif inertia is None or inertia.mass == 0.0:
             orientation = q_targets[k] if q_targets is not None else None
             sol = robot.inverse(targets[k], orientation=orientation, force=f, moment=m,
                                 guess=guess, enforce_limits=False)
+        else:
+            orientation = q_targets[k] if q_targets is not None else None
+            sol, f_in[k], m_in[k] = inertia.solve(robot, k, targets[k], orientation, f, m,
+                                                  guess)
         iters[k] = sol.iterations
         if keep_solutions:
             sols.append(sol)
@@ -812,6 +912,7 @@ def solve_trajectory(robot: Robot, path: TimedPath, force: ArrayLike | None = No
         condition_number=cond, min_singular_value=smin, failures=tuple(failures),
         violations=(), kind=kind, design_name=robot.name, input_units=robot.input_units,
         force=f, moment=m, rate=float(rate), path=path, notes=tuple(notes),
+        inertial_force=f_in if inertial else None, inertial_moment=m_in if inertial else None,
         solutions=tuple(sols) if keep_solutions else None,
     )
     return replace(traj, violations=check_limits(robot, traj))

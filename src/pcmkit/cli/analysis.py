@@ -7,6 +7,7 @@
     pcmkit path DESIGN SHAPE --out PATH.csv [--amplitude M] [--speed M/S] ...
     pcmkit trajectory DESIGN PATH.csv --out OUT.csv [--force Fx,Fy,Fz] [--moment ...]
                       [--rate HZ] [--plot FIG.png] [--fit-limits] [--allow-violations]
+                      [--inertial]
     pcmkit compare DESIGN TRAJECTORY.csv IMU.txt [--home-window S] [--offset S]
                    [--find-offset] [--mount q0,q1,q2,q3] [--imu-frame ENU|NED|NWU]
                    [--central-radius M] [--plot FIG.png] [--json]
@@ -128,6 +129,10 @@ def add_parsers(subparsers: Any) -> None:
                    "maximum speed or acceleration")
     p.add_argument("--allow-violations", action="store_true",
                    help="write the set-points even if a design limit is exceeded (warned)")
+    p.add_argument("--inertial", action="store_true",
+                   help="add the platform's d'Alembert load from the path's acceleration "
+                   "(its mass: platform_mass and [[bodies]] of the design); the report says "
+                   "how much it changes the inputs and the angles")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
     p = add("compare", "compare a trajectory's orientation with an IMU log (Xsens MT "
@@ -327,15 +332,16 @@ def _trajectory(args: argparse.Namespace) -> int:
     if path.duration < 1.0 / args.rate:
         raise ValueError(f"{args.path}: the path lasts {path.duration:.3g} s, less than one "
                          f"set-point interval (1/--rate = {1.0 / args.rate:g} s)")
+    inertial = bool(getattr(args, "inertial", False))
     traj = tr.solve_trajectory(robot, path, force=force, moment=moment, rate=args.rate,
-                               interpolation=args.interpolation)
+                               interpolation=args.interpolation, inertial=inertial)
     notes = list(traj.notes)
     if traj.all_converged and args.fit_limits:
         factor = tr.time_scale_for_limits(robot, traj)
         if factor > 1.0:
             traj = tr.solve_trajectory(robot, tr.scale_time(path, factor), force=force,
                                        moment=moment, rate=args.rate,
-                                       interpolation=args.interpolation)
+                                       interpolation=args.interpolation, inertial=inertial)
             notes = list(traj.notes)
             notes.append(f"slowed down {factor:.4g} times to meet the actuators' speed and "
                          f"acceleration limits (duration {path.duration:.4g} s -> "
@@ -350,6 +356,19 @@ def _trajectory(args: argparse.Namespace) -> int:
             print_json(dict(traj.summary(), failures=[str(f) for f in traj.failures],
                             written=[], notes=notes))
         raise _Fail("\n".join(lines))
+    effect = None
+    if inertial and traj.all_converged:
+        static = tr.solve_trajectory(robot, traj.path, force=force, moment=moment,
+                                     rate=args.rate, interpolation=args.interpolation,
+                                     singularity=None)
+        effect = _inertial_effect(traj, static)
+        if effect is not None:
+            units = ", ".join(f"{_g(v)} {u}" for v, u in zip(
+                effect["max_change_inputs"], traj.input_units, strict=True))
+            notes.append(f"inertial load (max {_g(effect['max_inertial_force_n'])} N) against "
+                         f"the quasi-static solution: inputs change by at most {units}, the "
+                         f"parasitic angle by {_g(effect['max_change_parasitic_angle_deg'])} "
+                         f"deg, the tilt by {_g(effect['max_change_tilt_deg'])} deg")
     blocked = bool(traj.violations) and not args.allow_violations
     written: list[str] = []
     if not blocked:
@@ -361,7 +380,8 @@ def _trajectory(args: argparse.Namespace) -> int:
             plot_trajectory(traj, fig)
             written.append(str(fig))
     if args.json:
-        print_json(dict(traj.summary(), written=written, notes=notes))
+        extra = {} if effect is None else {"inertial_effect": effect}
+        print_json(dict(traj.summary(), written=written, notes=notes, **extra))
     else:
         print(_trajectory_text(robot, traj, notes, written))
     if blocked:
@@ -375,6 +395,23 @@ def _trajectory(args: argparse.Namespace) -> int:
     for v in traj.violations:
         print(f"{_PROG}: warning: {v}", file=sys.stderr)
     return 0
+
+
+def _inertial_effect(traj: Any, static: Any) -> dict[str, Any] | None:
+    """How much the inertial load changes a trajectory: largest differences against the
+    quasi-static solution of the same set-points (None if that one failed somewhere)."""
+    import numpy as np
+
+    if not static.all_converged or traj.inertial_force is None:
+        return None
+    d_in = np.abs(traj.inputs - static.inputs).max(axis=0)
+    return {
+        "max_inertial_force_n": float(np.linalg.norm(traj.inertial_force, axis=1).max()),
+        "max_change_inputs": [float(v) for v in d_in],
+        "max_change_parasitic_angle_deg": float(np.degrees(
+            np.abs(traj.parasitic_angle - static.parasitic_angle).max())),
+        "max_change_tilt_deg": float(np.degrees(np.abs(traj.tilt - static.tilt).max())),
+    }
 
 
 def _trajectory_text(robot: Any, traj: Any, notes: list[str], written: list[str]) -> str:
