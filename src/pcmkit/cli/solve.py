@@ -60,6 +60,8 @@ ROD_YOUNGS = Range("--youngs", 1e3, 1e13, "Pa")
 ROD_POISSON = Range("--poisson", -1.0, 0.5, "", lower_open=True)
 ROD_STEPS = Range("--steps", 1, 100_000, integer=True)
 ROD_DENSITY = Range("--self-weight", 0.0, 1e5, "kg/m^3")
+ROD_MODES = Range("--modes", 1, 50, integer=True)
+ROD_MODES_NEAR = Range("--modes-near", 0.0, 1e7, "Hz")
 
 
 def _add(sub: Any, name: str, help_text: str,
@@ -174,8 +176,9 @@ def add_rod_parser(sub: Any) -> None:
                    help=f"Young's modulus E, Pa ({ROD_YOUNGS.text})")
     p.add_argument("--poisson", type=ROD_POISSON, required=True,
                    help="Poisson ratio, in (-1, 0.5)")
-    p.add_argument("--tip-force", metavar="Fx,Fy,Fz", required=True,
-                   help=f"tip force, N ({bound_text('--tip-force')})")
+    p.add_argument("--tip-force", metavar="Fx,Fy,Fz",
+                   help=f"tip force, N ({bound_text('--tip-force')}); required, except with "
+                   "--modes (default 0 there)")
     p.add_argument("--tip-moment", metavar="Mx,My,Mz",
                    help=f"tip moment, N m (default 0; {bound_text('--tip-moment')})")
     p.add_argument(
@@ -191,6 +194,13 @@ def add_rod_parser(sub: Any) -> None:
                    help="self-weight: gravity, m/s^2, in the rod's frame (base tangent +z; "
                         f"e.g. 0,0,9.81 hangs the rod; {bound_text('--gravity')}); needs "
                         "--self-weight")
+    p.add_argument("--modes", type=ROD_MODES, metavar="N",
+                   help=f"also the N lowest vibration modes about the shape ({ROD_MODES.text}; "
+                   "needs --density; gravity optional)")
+    p.add_argument("--modes-near", type=ROD_MODES_NEAR, metavar="HZ",
+                   help="the modes nearest this frequency instead of the lowest, Hz "
+                   f"({ROD_MODES_NEAR.text}; the torsional and axial ones lie far above "
+                   "the bending ones)")
     _json_arg(p)
 
 
@@ -398,9 +408,20 @@ def _cmd_rod(args: argparse.Namespace) -> int:
                          "(a rod is slender)")
     if not args.poisson < 0.5:
         raise UsageError(f"--poisson: must be in (-1, 0.5), got {args.poisson:g}")
-    tip_force = parse_numbers("--tip-force", args.tip_force, 3)
+    modes = getattr(args, "modes", None)
+    if args.tip_force is None and modes is None:
+        raise UsageError("--tip-force: required (the tip force Fx,Fy,Fz in N), except with "
+                         "--modes")
+    if getattr(args, "modes_near", None) is not None and modes is None:
+        raise UsageError("--modes-near: needs --modes N")
+    tip_force = parse_numbers("--tip-force", args.tip_force or "0,0,0", 3)
     tip_moment = parse_numbers("--tip-moment", args.tip_moment, 3) or [0.0, 0.0, 0.0]
-    if (args.density is None) != (args.gravity is None):
+    if modes is not None and not (args.density or 0.0) > 0.0:
+        raise UsageError("--modes: needs --density > 0 (kg/m^3), the rod's mass")
+    if args.gravity is not None and args.density is None:
+        raise UsageError("--self-weight and --gravity: give both (the density and gravity), "
+                         "or neither")
+    if modes is None and args.density is not None and args.gravity is None:
         raise UsageError("--self-weight and --gravity: give both (the density and gravity), "
                          "or neither")
     gravity = parse_numbers("--gravity", args.gravity, 3) or [0.0, 0.0, 0.0]
@@ -415,13 +436,26 @@ def _cmd_rod(args: argparse.Namespace) -> int:
         tip_moment=tip_moment,
         model=args.model,
         steps=args.steps,
-        density=args.density or 0.0,
+        density=(args.density or 0.0) if args.gravity is not None else 0.0,
         gravity=gravity,
     )
+    found = None
+    if modes is not None and sol.converged:
+        from ..analysis.modes import rod_modes
+
+        found = rod_modes(sol, args.density, radius=args.radius, count=modes,
+                          near_hz=args.modes_near)
     if args.json:
-        print_json(sol.to_dict())
+        out = sol.to_dict()
+        if found is not None:
+            out["modes"] = found.to_dict()
+        print_json(out)
     else:
         print(_rod_text(args, sol, tip_force, tip_moment))
+        if found is not None:
+            print(f"modes:           {found.message}")
+            for f, kind in zip(found.frequencies_hz, found.kinds, strict=True):
+                print(f"  {f:12.6g} Hz  {kind}")
     if not sol.converged:
         if not args.json:
             print(f"{PROG}: rod solve did not converge: {sol.message}", file=sys.stderr)
