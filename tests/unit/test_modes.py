@@ -1,4 +1,4 @@
-"""Vibration modes of one rod (pcmkit.analysis.modes.rod_modes, ``pcmkit rod --modes``)
+"""Vibration modes of one rod (pcmkit.analysis.vibration.rod_modes, ``pcmkit rod --modes``)
 against the closed forms of a clamped-free rod."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pcmkit import solve_rod
-from pcmkit.analysis.modes import rod_modes
+from pcmkit.analysis.vibration import rod_modes
 
 L, R, E, NU, RHO = 0.7, 0.001, 58e9, 0.33, 6450.0
 A, I = math.pi * R * R, math.pi * R**4 / 4
@@ -109,3 +109,94 @@ def test_cli_rod_modes(capsys):
     assert main(base + ["--density", "6450"]) == 2  # no tip force, no modes
     assert main(base + ["--tip-force", "0,0,0", "--density", "6450", "--modes-near",
                         "10"]) == 2
+
+
+# ---------------------------------------------------------------------------------------------
+# the robot (pcmkit.analysis.vibration.modes, pcmkit modes)
+# ---------------------------------------------------------------------------------------------
+
+def _variant(name, rho_scale=1.0, mass=0.0, com=(0.0, 0.0, 0.0),
+             inertia=(2e-3, 2e-3, 3e-3, 0.0, 0.0, 0.0)):
+    import dataclasses
+
+    import pcmkit
+    from pcmkit.design import load_builtin
+
+    d = load_builtin(name)
+    rods = tuple(dataclasses.replace(r, material=dataclasses.replace(
+        r.material, density=r.material.density * rho_scale)) for r in d.rods)
+    return pcmkit.Robot(dataclasses.replace(d, rods=rods, platform_mass=mass,
+                                            platform_com=com, platform_inertia=inertia))
+
+
+def _platform_on_its_stiffness(robot, sol):
+    """omega^2 of the platform (mass matrix about the reference point) on the 6 x 6
+    reduced stiffness of the rods (docs/model.md 2.6)."""
+    import scipy.linalg
+
+    d = robot.engine.data
+    R = sol.rotation_matrix
+    rc = R @ d.platform_com
+    H = np.array([[0, -rc[2], rc[1]], [rc[2], 0, -rc[0]], [-rc[1], rc[0], 0]])
+    m = d.platform_mass
+    M = np.block([[m * np.eye(3), -m * H], [m * H, R @ d.platform_inertia @ R.T - m * H @ H]])
+    return np.sort(scipy.linalg.eigvals(sol.stability.stiffness, M).real)
+
+
+@pytest.mark.parametrize("name", ["keops-delta", "stewart-gough"])
+def test_massless_rods_leave_the_platform_on_its_stiffness(name):
+    from pcmkit.analysis.vibration import modes
+
+    robot = _variant(name, rho_scale=1e-9, mass=1.0, com=(0.0, 0.0, 0.01))
+    sol = robot.home_solution()
+    m = modes(robot, sol, count=6)
+    assert m.converged and m.stable
+    w2 = _platform_on_its_stiffness(robot, sol)
+    np.testing.assert_allclose(m.eigenvalues, w2, rtol=1e-6)
+    assert m.platform.shape == (6, 6) and np.abs(m.platform).max() > 0.5
+
+
+def test_robot_modes_with_rod_mass():
+    from pcmkit.analysis.vibration import modes
+
+    light = _variant("keops-delta")
+    sol = light.home_solution()
+    m = modes(light, sol, count=6)
+    assert m.status == "converged" and m.stable
+    f = m.frequencies_hz
+    assert f[1] == pytest.approx(f[0], rel=1e-6)  # the three-fold symmetry: a pair
+    assert m.shapes.shape == (6, light.n_rods, sol._arrays[1].shape[1], 6)
+    np.testing.assert_allclose(m.shapes[:, :, 0, 0:3], 0.0, atol=1e-12)  # clamped bases
+    # the rods' own mass matters: the platform alone (massless rods) would not vibrate
+    heavy = _variant("keops-delta", mass=1.0)
+    fh = modes(heavy, heavy.home_solution(), count=3).frequencies_hz
+    assert fh[0] < 0.8 * f[0]  # a heavy platform lowers the lowest mode
+    # the same robot, the rods' mass shown by the rods-only modes of a light platform
+    assert "rods" in m.kinds
+
+
+def test_robot_modes_arguments():
+    import pcmkit
+    from pcmkit.analysis.vibration import modes
+
+    robot = pcmkit.load_design("keops-delta")
+    sol = robot.home_solution()
+    with pytest.raises(ValueError, match="count"):
+        modes(robot, sol, count=0)
+    bad = robot.forward(robot.home_inputs, force=[0, 0, -1e4])
+    assert modes(robot, bad).status == "not_solved"
+    with pytest.raises(ValueError, match="no mass"):
+        massless = _variant("keops-delta", rho_scale=0.0)
+        modes(massless, massless.home_solution())
+
+
+def test_cli_modes(capsys):
+    from pcmkit.cli import main
+
+    assert main(["modes", "keops-delta", "--inputs", "0.3,0.3,0.3", "--count", "3",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "converged" and len(out["frequencies_hz"]) == 3
+    assert out["frequencies_hz"] == sorted(out["frequencies_hz"])
+    assert len(out["platform_shapes"]) == 3
+    assert main(["modes", "keops-delta", "--inputs", "0.3,0.3,0.3", "--count", "0"]) == 2

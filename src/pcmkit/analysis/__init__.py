@@ -53,7 +53,7 @@ __all__ += ["Comparison", "ComparisonError", "ErrorStats", "compare_orientation"
 __all__ += ["LimitViolation", "PointFailure", "Trajectory", "check_limits", "circle", "line",
             "point_to_point", "solve_trajectory", "time_scale_for_limits", "waypoints",
             "workspace_centre"]
-__all__ += ["Modes", "rod_modes"]
+__all__ += ["Modes", "modes", "rod_modes"]
 __all__ += ["PAPER_LOAD_CASES", "STOP_REASONS", "LoadCase", "WavefrontOptions", "axis_range",
             "solve_plane", "summary_table", "workspace_map", "workspace_summary"]
 
@@ -65,7 +65,7 @@ _LAZY = {name: module for module, names in (
     (".ellipsoids", ("Ellipsoid", "motion_ellipsoids")),
     (".jacobian", ("Sensitivities", "SingularityMeasures", "sensitivities",
                    "singularity_measures")),
-    (".modes", ("Modes", "rod_modes")),
+    (".vibration", ("Modes", "modes", "rod_modes")),
     (".trajectory", ("LimitViolation", "PointFailure", "Trajectory", "check_limits", "circle",
                      "line", "point_to_point", "solve_trajectory", "time_scale_for_limits",
                      "waypoints", "workspace_centre")),
@@ -75,8 +75,8 @@ _LAZY = {name: module for module, names in (
 ) for name in names}
 
 
-_SUBMODULES = ("cli", "compare", "ellipsoids", "jacobian", "modes", "trajectory", "workspace",
-               "workspace_cli")
+_SUBMODULES = ("cli", "compare", "ellipsoids", "jacobian", "trajectory", "vibration",
+               "workspace", "workspace_cli")
 
 
 def __getattr__(name: str) -> Any:

@@ -141,6 +141,8 @@ def add_parsers(sub: Any) -> None:
          _cmd_jacobian),
         ("ellipsoids", "translational and rotational motion ellipsoids at a pose (Figure 4)",
          _cmd_ellipsoids),
+        ("modes", "vibration modes about a pose, the inputs held: natural frequencies and "
+         "mode shapes (rod and platform masses)", _cmd_modes),
     ):
         p = _add(sub, name, text, handler)
         _design_arg(p)
@@ -156,6 +158,12 @@ def add_parsers(sub: Any) -> None:
         _json_arg(p)
         if name == "ellipsoids":
             p.add_argument("--plot", metavar="FILE", help="write the figure (PNG, PDF, SVG)")
+        if name == "modes":
+            p.add_argument("--count", type=ROD_MODES, default=6, metavar="N",
+                           help=f"modes to compute (6; {ROD_MODES.text})")
+            p.add_argument("--near-hz", type=ROD_MODES_NEAR, metavar="HZ",
+                           help=f"the modes nearest this frequency instead of the lowest, Hz "
+                           f"({ROD_MODES_NEAR.text})")
 
 
 def add_rod_parser(sub: Any) -> None:
@@ -300,6 +308,37 @@ def _matrix_text(name: str, M: Any, unit: str) -> str:
     return f"{name} = [{rows[0]}" + "".join(f"\n{pad}{r}" for r in rows[1:]) + f"]  {unit}"
 
 
+def _cmd_modes(args: argparse.Namespace) -> int:
+    """``pcmkit modes``: vibration modes about a converged pose."""
+    from ..analysis.vibration import modes
+
+    robot, sol = _pose_solution(args)
+    if not sol.converged:
+        return _report_solution(robot, sol, args.json, "solve")
+    found = call_api({}, modes, robot, sol, count=args.count, near_hz=args.near_hz)
+    if args.json:
+        data = {"design": robot.name, "kind": sol.kind, "inputs": sol.inputs.tolist(),
+                "input_units": list(robot.input_units), "position": sol.position.tolist(),
+                "quaternion": sol.quaternion.tolist(), **found.to_dict()}
+        if found.platform is not None:
+            data["platform_shapes"] = found.platform.tolist()
+        print_json(data)
+    else:
+        mass = robot.design.mass_properties().mass
+        lines = [f"{robot.name}: vibration modes at the {sol.kind} solution, position "
+                 f"[{', '.join(_num(x, '.6f') for x in sol.position)}] m, inputs held "
+                 f"(platform {_num(mass)} kg, rods from their material density)",
+                 f"status:     {found.message}"]
+        lines += [f"  {f:12.6g} Hz  {kind}" for f, kind in zip(found.frequencies_hz,
+                                                                found.kinds, strict=True)]
+        print("\n".join(lines))
+    if not found.converged or not found.stable:
+        if not args.json:
+            print(f"{PROG}: modes: {found.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _cmd_jacobian(args: argparse.Namespace) -> int:
     """``pcmkit jacobian``: sensitivities at a converged pose."""
     from ..analysis import sensitivities
@@ -441,7 +480,7 @@ def _cmd_rod(args: argparse.Namespace) -> int:
     )
     found = None
     if modes is not None and sol.converged:
-        from ..analysis.modes import rod_modes
+        from ..analysis.vibration import rod_modes
 
         found = rod_modes(sol, args.density, radius=args.radius, count=modes,
                           near_hz=args.modes_near)

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Modes", "rod_modes"]
+__all__ = ["Modes", "modes", "rod_modes"]
 
 
 @dataclass(frozen=True)
@@ -45,12 +45,18 @@ class Modes:
     frequencies_hz : (k,) ascending, Hz.
     angular_frequencies : (k,) rad/s.
     eigenvalues : (k,) omega^2, 1/s^2 (negative ones kept: they flag instability).
-    shapes : (k, K, 6) dp (m) and dtheta (rad, body frame) along the grid, each mode scaled
-        to a largest |dp| of 1 (a pure twist: a largest |dtheta| of 1).
+    shapes : (k, K, 6) for one rod, (k, N, K, 6) for a robot's N rods: dp (m) and dtheta
+        (rad, body frame) along the grid, each mode scaled to a largest |dp| of 1 (a pure
+        twist: a largest |dtheta| of 1).
+    platform : (k, 6) or None
+        A robot's modes: the platform's dp (m) and dphi (rad, global frame), same scale.
     kinds : tuple of str
-        What dominates each mode: "bending x", "bending y" (the rod's body axes),
+        One rod: what dominates each mode, "bending x", "bending y" (the rod's body axes),
         "bending" (a mix of both: equal frequencies of a round rod), "torsion" or "axial".
-    s : (K,) arc length of the grid points, m.
+        A robot: the platform's largest motion, "x", "y", "z" (translation), "rx", "ry",
+        "rz" (rotation, times the robot's length scale), or "rods" where the rods move much
+        more than the platform.
+    s : (K,) or (N, K) arc length of the grid points, m.
     """
 
     converged: bool
@@ -63,6 +69,7 @@ class Modes:
     shapes: NDArray[np.float64] = field(repr=False)
     kinds: tuple[str, ...]
     s: NDArray[np.float64] = field(repr=False)
+    platform: NDArray[np.float64] | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
         """JSON-friendly summary (frequencies in Hz, no shapes).
@@ -135,7 +142,6 @@ def rod_modes(sol, density: float, radius: float | None = None, *, area: float |
     (('bending x', 'bending y'), True)
     """
     import scipy.sparse as sp
-    import scipy.sparse.linalg as spla
 
     from ..engine import kernels as K
     from ..rotations import matrix_from_quaternion
@@ -195,36 +201,12 @@ def rod_modes(sol, density: float, radius: float | None = None, *, area: float |
     add(r1, c1, v1, row, 12 * nK, tip @ jump(nK))
     A0 = sp.csc_matrix((v0, (r0, c0)), shape=(n, n))
     A1 = sp.csc_matrix((v1, (r1, c1)), shape=(n, n))
-    # (A0 + lam A1) x = 0, shift-invert about sigma: OP = (A0 + sigma A1)^-1 A1 has the
-    # eigenvalues nu = 1 / (sigma - lam)
-    try:
-        lu = spla.splu(A0)
-    except RuntimeError:
-        return Modes(False, "unstable", "the static stiffness is singular (a buckling "
-                     "point): no modes", False, empty, empty, empty,
+    solved = _solve_pencil(A0, A1, count, near_hz)
+    if isinstance(solved, str):
+        status, message = solved.split(": ", 1)
+        return Modes(False, status, message, False, empty, empty, empty,
                      np.zeros((0, npts, 6)), (), rod.s)
-    sigma = 0.0
-    if near_hz is not None:
-        if not near_hz >= 0 or not np.isfinite(near_hz):
-            raise ValueError(f"near_hz must be a frequency >= 0 (Hz), got {near_hz!r}")
-        sigma = (2.0 * np.pi * float(near_hz)) ** 2
-        lu = spla.splu(sp.csc_matrix(A0 + sigma * A1))
-    op = spla.LinearOperator((n, n), matvec=lambda x: lu.solve(A1 @ x), dtype=float)
-    k_ask = min(n - 2, 2 * count + 4)  # pairs of equal bending frequencies, some margin
-    try:
-        # a fixed generic start: the same modes every run, and both of an equal pair
-        v0 = np.random.default_rng(12345).standard_normal(n)
-        nu, vecs = spla.eigs(op, k=k_ask, which="LM", tol=1e-12, maxiter=20000, v0=v0)
-    except spla.ArpackNoConvergence as exc:
-        return Modes(False, "not_converged", f"ARPACK did not converge: {exc}", False,
-                     empty, empty, empty, np.zeros((0, npts, 6)), (), rod.s)
-    keep = np.abs(nu) > 0
-    lam = (sigma - 1.0 / nu[keep]).real
-    vecs = vecs[:, keep].real
-    order = np.argsort(np.abs(lam - sigma))[:count]
-    lam, vecs = lam[order], vecs[:, order]
-    o2 = np.argsort(lam)
-    lam, vecs = lam[o2], vecs[:, o2]
+    lam, vecs, sigma = solved
     _align_pairs(lam, vecs, Y)
     shapes = np.empty((len(lam), npts, 6))
     kinds = []
@@ -237,6 +219,222 @@ def rod_modes(sol, density: float, radius: float | None = None, *, area: float |
         shapes[j, :, 0:3] = dp / scale
         shapes[j, :, 3:6] = dth / scale
         kinds.append(_kind(dp, dth, Y))
+    return _result(lam, sigma, count, shapes, tuple(kinds), rod.s.copy())
+
+
+def modes(robot, sol, count: int = 6, near_hz: float | None = None) -> Modes:
+    """The lowest vibration modes of a robot about an equilibrium, the inputs held.
+
+    Every rod's grid (the solution's RK4 grid) carries its lumped mass and rotary inertia
+    (docs/model.md section 2.9: density from the rod's material, area and second moments
+    from its section), the platform its mass, centre of mass and inertia with those of its
+    bodies (``Design.mass_properties``); the rods meet the platform through the solver's
+    tip rows, the platform's balance gains its d'Alembert terms. Rods of zero density give
+    the platform on the rods' stiffness (the 6 x 6 reduced stiffness of section 2.6).
+
+    Parameters
+    ----------
+    robot : Robot
+    sol : Solution
+        A converged equilibrium of ``robot``.
+    count : int
+        Modes to compute (1..50).
+    near_hz : float, optional
+        The modes nearest this frequency, Hz (default: the lowest).
+
+    Returns
+    -------
+    Modes
+        ``platform`` holds each mode's platform motion, ``shapes`` the rods'.
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> from pcmkit.analysis.vibration import modes
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> m = modes(robot, robot.home_solution(), count=2)
+    >>> m.status, bool(m.frequencies_hz[0] > 0)
+    ('converged', True)
+    """
+    import scipy.sparse as sp
+
+    from ..engine import kernels as K
+    from ..rod import reference as REF
+    from ..rotations import matrix_from_quaternion
+    from .stability import _transitions
+
+    if not isinstance(count, int | np.integer) or not 1 <= count <= 50:
+        raise ValueError(f"count must be an integer in 1..50, got {count!r}")
+    empty = np.zeros(0)
+    if not sol.converged or sol.state is None:
+        return Modes(False, "not_solved", "the equilibrium did not converge: no modes", False,
+                     empty, empty, empty, np.zeros((0, 0, 0, 6)), (), empty)
+    d = robot.engine.data
+    N, Ls = d.n_rods, d.Ls
+    s_grid, Y, Phi = _transitions(robot, sol, d.prm)
+    nK = Y.shape[1] - 1
+    npts = nK + 1
+    per_rod = 12 * npts
+    P0 = N * per_rod  # the platform's 6 unknowns follow the rods'
+    n = P0 + 6
+    R_P, p_P = sol.rotation_matrix, sol.position
+    r0, c0, v0, r1, c1, v1 = [], [], [], [], [], []
+
+    def add(rows, cols, vals, r, c, block):
+        ii, jj = np.nonzero(block)
+        rows.extend((r + ii).tolist())
+        cols.extend((c + jj).tolist())
+        vals.extend(block[ii, jj].tolist())
+
+    row = 0
+    tip_blocks = []
+    for i, rod in enumerate(robot.design.rods):
+        rho = float(rod.material.density)
+        area = d.section[i, 0]
+        if rho > 0 and not np.isfinite(area):
+            raise ValueError(f"rods[{i}]: its section has no area: its mass is unknown")
+        mu = rho * area if rho > 0 else 0.0
+        Jb = rho * np.array([d.section[i, 1], d.section[i, 1], d.section[i, 2]]) if rho > 0 \
+            else np.zeros(3)
+        h = float(s_grid[i, -1]) / nK
+        w = np.full(npts, h)
+        w[0] = w[-1] = 0.5 * h
+        off = i * per_rod
+
+        def jump(k, i=i, mu=mu, Jb=Jb, w=w):
+            H = np.zeros((12, 12))
+            H[6:9, 0:3] = -mu * w[k] * np.eye(3)
+            R = matrix_from_quaternion(Y[i, k, 3:7] / np.linalg.norm(Y[i, k, 3:7]))
+            H[9:12, 3:6] = -w[k] * (R * Jb[None, :])
+            return H
+
+        # the base: clamped, or free to twist about the rod (torsion moment zero); a rod
+        # free to twist at both ends would spin about its axis at zero frequency: its base
+        # twist is held, as the statics hold it
+        if d.reduced[i] and int(d.joint[i]) != K.FREE_TWIST:
+            base = np.zeros((6, 12))
+            base[0:5, 0:5] = np.eye(5)
+            R0 = matrix_from_quaternion(Y[i, 0, 3:7] / np.linalg.norm(Y[i, 0, 3:7]))
+            mb = R0.T @ Y[i, 0, 10:13]
+            base[5, 3:6] = np.cross([0.0, 0.0, 1.0], mb)
+            base[5, 9:12] = R0[:, 2]
+        else:
+            base = np.eye(6, 12)
+        add(r0, c0, v0, row, off, base)
+        row += 6
+        for k in range(nK):
+            P = Phi[i, k, :, :12]
+            add(r0, c0, v0, row, off + 12 * (k + 1), np.eye(12))
+            add(r0, c0, v0, row, off + 12 * k, -P)
+            if mu > 0 or np.any(Jb):
+                add(r1, c1, v1, row, off + 12 * k, -P @ jump(k))
+            row += 12
+        tip = Y[i, nK]
+        _, D, E = REF.tip_rows(tip, p_P, R_P, d.attach[i], d.attach_R[i], int(d.joint[i]), 0,
+                               Ls)
+        Hn = jump(nK)
+        add(r0, c0, v0, row, off + 12 * nK, D)
+        add(r1, c1, v1, row, off + 12 * nK, D @ Hn)
+        add(r0, c0, v0, row, P0, E)
+        row += D.shape[0]
+        tip_blocks.append((off + 12 * nK, tip, Hn))
+    # the platform's balance (moment rows about the reference point, divided by Ls)
+    B = np.zeros((6, 6))
+    for col, tip, Hn in tip_blocks:
+        nvec, arm = tip[7:10], tip[0:3] - p_P
+        Q = np.zeros((6, 12))
+        Q[0:3, 6:9] = np.eye(3)
+        Q[3:6, 0:3] = -REF.hat(nvec) / Ls
+        Q[3:6, 6:9] = REF.hat(arm) / Ls
+        Q[3:6, 9:12] = np.eye(3) / Ls
+        add(r0, c0, v0, row, col, Q)
+        add(r1, c1, v1, row, col, Q @ Hn)
+        B[3:6, 0:3] += REF.hat(nvec) / Ls
+    W, rc = d.gravity_force, R_P @ d.platform_com
+    if d.has_com:
+        B[3:6, 3:6] += ((W @ rc) * np.eye(3) - np.outer(rc, W)) / Ls
+    add(r0, c0, v0, row, P0, B)
+    m = d.platform_mass
+    Iw = R_P @ d.platform_inertia @ R_P.T
+    G = np.hstack([np.eye(3), -REF.hat(rc)])  # d(centre of mass) / d(dp_P, dphi)
+    Mp = np.zeros((6, 6))
+    Mp[0:3] = -m * G
+    Mp[3:6] = (-m * REF.hat(rc) @ G - np.hstack([np.zeros((3, 3)), Iw])) / Ls
+    add(r1, c1, v1, row, P0, Mp)
+    row += 6
+    assert row == n, (row, n)
+    A0 = sp.csc_matrix((v0, (r0, c0)), shape=(n, n))
+    A1 = sp.csc_matrix((v1, (r1, c1)), shape=(n, n))
+    if A1.nnz == 0:
+        raise ValueError("the robot has no mass: give the rods' material a density, or the "
+                         "platform a mass (platform_mass, [[bodies]])")
+    solved = _solve_pencil(A0, A1, count, near_hz)
+    if isinstance(solved, str):
+        status, message = solved.split(": ", 1)
+        return Modes(False, status, message, False, empty, empty, empty,
+                     np.zeros((0, N, npts, 6)), (), s_grid)
+    lam, vecs, sigma = solved
+    shapes = np.empty((len(lam), N, npts, 6))
+    platform = np.empty((len(lam), 6))
+    kinds = []
+    for j in range(len(lam)):
+        x = vecs[:, j]
+        rods = x[:P0].reshape(N, npts, 12)
+        plat = x[P0:]
+        scale = max(float(np.linalg.norm(rods[:, :, 0:3], axis=2).max()),
+                    float(np.linalg.norm(plat[0:3])))
+        if not scale > 0:
+            scale = float(np.abs(x).max()) or 1.0
+        shapes[j, :, :, 0:3] = rods[:, :, 0:3] / scale
+        shapes[j, :, :, 3:6] = rods[:, :, 3:6] / scale
+        platform[j] = plat / scale
+        motion = np.concatenate([np.abs(plat[0:3]), np.abs(plat[3:6]) * Ls])
+        rod_motion = float(np.linalg.norm(rods[:, :, 0:3], axis=2).max())
+        if motion.max() < 0.1 * rod_motion:
+            kinds.append("rods")
+        else:
+            kinds.append(("x", "y", "z", "rx", "ry", "rz")[int(np.argmax(motion))])
+    return _result(lam, sigma, count, shapes, tuple(kinds), s_grid, platform)
+
+
+def _solve_pencil(A0, A1, count: int, near_hz: float | None):
+    """The ``count`` eigenvalues omega^2 of (A0 + omega^2 A1) x = 0 nearest (2 pi near_hz)^2
+    (default 0), ascending, with their vectors: (lam, vecs, sigma); or "status: message".
+
+    Shift-invert Arnoldi: OP = (A0 + sigma A1)^-1 A1 has the eigenvalues 1 / (sigma - lam).
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    n = A0.shape[0]
+    sigma = 0.0
+    if near_hz is not None:
+        if not near_hz >= 0 or not np.isfinite(near_hz):
+            raise ValueError(f"near_hz must be a frequency >= 0 (Hz), got {near_hz!r}")
+        sigma = (2.0 * np.pi * float(near_hz)) ** 2
+    try:
+        lu = spla.splu(sp.csc_matrix(A0 + sigma * A1) if sigma else A0)
+    except RuntimeError:
+        return ("unstable: the static stiffness is singular (a buckling point): no modes"
+                if not sigma else "not_converged: the shifted pencil is singular: shift it")
+    op = spla.LinearOperator((n, n), matvec=lambda x: lu.solve(A1 @ x), dtype=float)
+    k_ask = min(n - 2, 2 * count + 4)  # pairs of equal frequencies, some margin
+    # a fixed generic start: the same modes every run, and both of an equal pair
+    v0 = np.random.default_rng(12345).standard_normal(n)
+    try:
+        nu, vecs = spla.eigs(op, k=k_ask, which="LM", tol=1e-12, maxiter=20000, v0=v0)
+    except spla.ArpackNoConvergence as exc:
+        return f"not_converged: ARPACK did not converge: {exc}"
+    keep = np.abs(nu) > 0
+    lam = (sigma - 1.0 / nu[keep]).real
+    vecs = vecs[:, keep].real
+    order = np.argsort(np.abs(lam - sigma))[:count]
+    lam, vecs = lam[order], vecs[:, order]
+    o2 = np.argsort(lam)
+    return lam[o2], vecs[:, o2], sigma
+
+
+def _result(lam, sigma, count, shapes, kinds, s, platform=None) -> Modes:
     # neutral directions (a symmetry of the shape, as the plane a straight rod buckled in)
     # have omega^2 = 0 to rounding: below this they are zero, not unstable
     tol = 1e-8 * max(float(np.abs(lam).max()), sigma)
@@ -250,7 +448,7 @@ def rod_modes(sol, density: float, radius: float | None = None, *, area: float |
     if stable and neutral.any():
         msg += f" ({int(neutral.sum())} neutral: a symmetry of the shape)"
     return Modes(len(lam) == count, status, msg, stable, omega / (2 * np.pi), omega, lam,
-                 shapes, tuple(kinds), rod.s.copy())
+                 shapes, kinds, s, platform)
 
 
 def _align_pairs(lam: NDArray, vecs: NDArray, Y: NDArray) -> None:
