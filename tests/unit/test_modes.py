@@ -200,3 +200,16 @@ def test_cli_modes(capsys):
     assert out["frequencies_hz"] == sorted(out["frequencies_hz"])
     assert len(out["platform_shapes"]) == 3
     assert main(["modes", "keops-delta", "--inputs", "0.3,0.3,0.3", "--count", "0"]) == 2
+
+
+def test_robot_modes_miss_none_of_a_cluster():
+    """keops-delta's rods vibrate in near-equal triples: asking for 6 modes gives the first 6
+    of asking for 12 (no member of a cluster is skipped)."""
+    import pcmkit
+    from pcmkit.analysis.vibration import modes
+
+    robot = pcmkit.load_design("keops-delta")
+    sol = robot.home_solution()
+    six = modes(robot, sol, count=6).frequencies_hz
+    twelve = modes(robot, sol, count=12).frequencies_hz
+    np.testing.assert_allclose(six, twelve[:6], rtol=1e-8)

@@ -258,6 +258,7 @@ def modes(robot, sol, count: int = 6, near_hz: float | None = None) -> Modes:
     """
     import scipy.sparse as sp
 
+    from .._relax import _rotations
     from ..engine import kernels as K
     from ..rod import reference as REF
     from ..rotations import matrix_from_quaternion
@@ -282,9 +283,16 @@ def modes(robot, sol, count: int = 6, near_hz: float | None = None) -> Modes:
 
     def add(rows, cols, vals, r, c, block):
         ii, jj = np.nonzero(block)
-        rows.extend((r + ii).tolist())
-        cols.extend((c + jj).tolist())
-        vals.extend(block[ii, jj].tolist())
+        rows.append(r + ii)
+        cols.append(c + jj)
+        vals.append(block[ii, jj])
+
+    def add_chain(rows, cols, vals, r, c, blocks):
+        """blocks (nK, 12, 12): block k at rows r + 12 k, columns c + 12 k."""
+        k, a, b = np.indices(blocks.shape)
+        rows.append((r + 12 * k + a).ravel())
+        cols.append((c + 12 * k + b).ravel())
+        vals.append(blocks.ravel())
 
     row = 0
     tip_blocks = []
@@ -322,13 +330,18 @@ def modes(robot, sol, count: int = 6, near_hz: float | None = None) -> Modes:
             base = np.eye(6, 12)
         add(r0, c0, v0, row, off, base)
         row += 6
-        for k in range(nK):
-            P = Phi[i, k, :, :12]
-            add(r0, c0, v0, row, off + 12 * (k + 1), np.eye(12))
-            add(r0, c0, v0, row, off + 12 * k, -P)
-            if mu > 0 or np.any(Jb):
-                add(r1, c1, v1, row, off + 12 * k, -P @ jump(k))
-            row += 12
+        # continuity with the lumped inertia: xi_{k+1} - P_k (I + omega^2 H_k) xi_k = 0
+        P = Phi[i, :, :, :12]
+        add_chain(r0, c0, v0, row, off + 12, np.broadcast_to(np.eye(12), P.shape))
+        add_chain(r0, c0, v0, row, off, -P)
+        if mu > 0 or np.any(Jb):
+            q = Y[i, :nK, 3:7] / np.linalg.norm(Y[i, :nK, 3:7], axis=1)[:, None]
+            Rk = _rotations(q)
+            PH = np.zeros_like(P)  # -P H_k: H_k's only blocks are (n, p) and (m, theta)
+            PH[:, :, 0:3] = mu * w[:nK, None, None] * P[:, :, 6:9]
+            PH[:, :, 3:6] = w[:nK, None, None] * (P[:, :, 9:12] @ (Rk * Jb[None, None, :]))
+            add_chain(r1, c1, v1, row, off, PH)
+        row += 12 * nK
         tip = Y[i, nK]
         _, D, E = REF.tip_rows(tip, p_P, R_P, d.attach[i], d.attach_R[i], int(d.joint[i]), 0,
                                Ls)
@@ -363,8 +376,13 @@ def modes(robot, sol, count: int = 6, near_hz: float | None = None) -> Modes:
     add(r1, c1, v1, row, P0, Mp)
     row += 6
     assert row == n, (row, n)
-    A0 = sp.csc_matrix((v0, (r0, c0)), shape=(n, n))
-    A1 = sp.csc_matrix((v1, (r1, c1)), shape=(n, n))
+    A0 = sp.csc_matrix((np.concatenate(v0), (np.concatenate(r0), np.concatenate(c0))),
+                       shape=(n, n))
+    A1 = sp.csc_matrix((np.concatenate(v1) if v1 else np.zeros(0),
+                        (np.concatenate(r1) if r1 else np.zeros(0, dtype=int),
+                         np.concatenate(c1) if c1 else np.zeros(0, dtype=int))),
+                       shape=(n, n))
+    A1.eliminate_zeros()
     if A1.nnz == 0:
         raise ValueError("the robot has no mass: give the rods' material a density, or the "
                          "platform a mass (platform_mass, [[bodies]])")
@@ -418,7 +436,7 @@ def _solve_pencil(A0, A1, count: int, near_hz: float | None):
         return ("unstable: the static stiffness is singular (a buckling point): no modes"
                 if not sigma else "not_converged: the shifted pencil is singular: shift it")
     op = spla.LinearOperator((n, n), matvec=lambda x: lu.solve(A1 @ x), dtype=float)
-    k_ask = min(n - 2, 2 * count + 4)  # pairs of equal frequencies, some margin
+    k_ask = min(n - 2, 2 * count + 4)  # equal pairs and triples need the margin
     # a fixed generic start: the same modes every run, and both of an equal pair
     v0 = np.random.default_rng(12345).standard_normal(n)
     try:
