@@ -202,6 +202,24 @@ def test_cli_modes(capsys):
     assert main(["modes", "keops-delta", "--inputs", "0.3,0.3,0.3", "--count", "0"]) == 2
 
 
+def test_cli_modes_writes_the_shapes(tmp_path, capsys):
+    import xarray as xr
+
+    from pcmkit.cli import main
+
+    out = tmp_path / "m.nc"
+    assert main(["modes", "keops-delta", "--inputs", "0.3,0.3,0.3", "--count", "3", "--out",
+                 str(out)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    ds = xr.load_dataset(out)
+    assert dict(ds["shape"].sizes) == {"mode": 3, "rod": 6, "point": ds.sizes["point"],
+                                       "component": 6}
+    assert ds["frequency_hz"].values.tolist() == sorted(ds["frequency_hz"].values.tolist())
+    assert ds["platform"].sizes["dof"] == 6 and ds.attrs["stable"] == 1
+    np.testing.assert_allclose(ds["shape"].values[:, :, 0, 0:3], 0.0, atol=1e-12)  # clamps
+    assert not list(tmp_path.glob("*.tmp*"))
+
+
 def test_robot_modes_miss_none_of_a_cluster():
     """keops-delta's rods vibrate in near-equal triples: asking for 6 modes gives the first 6
     of asking for 12 (no member of a cluster is skipped)."""

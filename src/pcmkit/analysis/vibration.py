@@ -20,6 +20,7 @@ cantilever to 1e-4 of Euler-Bernoulli's, tests/unit/test_modes.py).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -70,6 +71,46 @@ class Modes:
     kinds: tuple[str, ...]
     s: NDArray[np.float64] = field(repr=False)
     platform: NDArray[np.float64] | None = field(default=None, repr=False)
+
+    def to_dataset(self, design_name: str = "") -> Any:
+        """The modes as an xarray Dataset: ``frequency_hz`` (mode), ``platform`` (mode,
+        dof: dx dy dz in m, rx ry rz in rad) for a robot, and the rod shapes ``shape``
+        (mode, [rod,] point, component: dp x y z in m, dtheta x y z in rad) with the arc
+        length ``s``.
+
+        Examples
+        --------
+        >>> from pcmkit import solve_rod
+        >>> sol = solve_rod(0.7, radius=0.001, youngs_modulus=58e9, steps=50)
+        >>> ds = rod_modes(sol, density=6450.0, radius=0.001, count=2).to_dataset()
+        >>> dict(ds["shape"].sizes)
+        {'mode': 2, 'point': 51, 'component': 6}
+        """
+        import xarray as xr
+
+        comps = ["dpx", "dpy", "dpz", "dthx", "dthy", "dthz"]
+        robot = self.shapes.ndim == 4
+        dims = ("mode", "rod", "point", "component") if robot else ("mode", "point",
+                                                                      "component")
+        s_dims = ("rod", "point") if robot else ("point",)
+        data = {
+            "frequency_hz": (("mode",), self.frequencies_hz),
+            "eigenvalue": (("mode",), self.eigenvalues),
+            "kind": (("mode",), np.array(self.kinds, dtype=str)),
+            "shape": (dims, self.shapes),
+            "s": (s_dims, np.asarray(self.s)),
+        }
+        if self.platform is not None:
+            data["platform"] = (("mode", "dof"), self.platform)
+        ds = xr.Dataset(data, coords={"component": comps, **(
+            {"dof": ["dx", "dy", "dz", "rx", "ry", "rz"]} if self.platform is not None
+            else {})})
+        ds.attrs.update({"design": design_name, "status": self.status,
+                         "message": self.message, "stable": int(self.stable),
+                         "units": "frequency Hz; dp m, dtheta rad (body frame), platform dp "
+                                  "m and dphi rad (global frame), each mode scaled to a "
+                                  "largest |dp| of 1"})
+        return ds
 
     def to_dict(self) -> dict:
         """JSON-friendly summary (frequencies in Hz, no shapes).

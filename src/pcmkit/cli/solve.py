@@ -164,6 +164,9 @@ def add_parsers(sub: Any) -> None:
             p.add_argument("--near-hz", type=ROD_MODES_NEAR, metavar="HZ",
                            help=f"the modes nearest this frequency instead of the lowest, Hz "
                            f"({ROD_MODES_NEAR.text})")
+            p.add_argument("--out", metavar="MODES.nc",
+                           help="also write the frequencies and mode shapes (platform and "
+                           "rods) as a NetCDF file (xarray)")
 
 
 def add_rod_parser(sub: Any) -> None:
@@ -316,12 +319,18 @@ def _cmd_modes(args: argparse.Namespace) -> int:
     if not sol.converged:
         return _report_solution(robot, sol, args.json, "solve")
     found = call_api({}, modes, robot, sol, count=args.count, near_hz=args.near_hz)
+    written = None
+    if args.out is not None and found.converged:
+        from ..io.results import write_netcdf
+
+        written = str(write_netcdf(found.to_dataset(robot.name), args.out))
     if args.json:
         data = {"design": robot.name, "kind": sol.kind, "inputs": sol.inputs.tolist(),
                 "input_units": list(robot.input_units), "position": sol.position.tolist(),
                 "quaternion": sol.quaternion.tolist(), **found.to_dict()}
         if found.platform is not None:
             data["platform_shapes"] = found.platform.tolist()
+        data["written"] = [] if written is None else [written]
         print_json(data)
     else:
         mass = robot.design.mass_properties().mass
@@ -331,6 +340,8 @@ def _cmd_modes(args: argparse.Namespace) -> int:
                  f"status:     {found.message}"]
         lines += [f"  {f:12.6g} Hz  {kind}" for f, kind in zip(found.frequencies_hz,
                                                                 found.kinds, strict=True)]
+        if written is not None:
+            lines.append(f"wrote {written}")
         print("\n".join(lines))
     if not found.converged or not found.stable:
         if not args.json:
