@@ -263,6 +263,19 @@ def test_switch_design_rotary_arms_and_pose_robot(page, artifacts):
     page.screenshot(path=str(artifacts / "stewart_gough.png"))
 
 
+def test_vibration_modes_of_the_pose_shown(page):
+    """The move panel's button lists the natural frequencies about the pose on the page
+    (pcmkit.analysis.modes; keops-delta at home, massless platform: a pair near 4.5 Hz)."""
+    page.click("#modes-btn")
+    text = _wait_text(page, "#modes-list", r"Hz \(")
+    rows = page.locator("#modes-list li.mode-row")
+    assert rows.count() == 6
+    freqs = [float(re.match(r"([0-9.e+-]+) Hz", rows.nth(k).inner_text()).group(1))
+             for k in range(6)]
+    assert freqs == sorted(freqs) and 4.0 < freqs[0] < 5.0, text
+    assert freqs[1] == pytest.approx(freqs[0], rel=1e-3)
+
+
 def test_exports_solution_json_and_setpoints_csv(page, tmp_path):
     with page.expect_download() as dl:
         page.click("#dl-solution-btn")

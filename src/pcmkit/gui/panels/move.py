@@ -271,6 +271,10 @@ def move_panel() -> html.Div:
         html.Div(id="readout"),
         html.Button("solution JSON", id="dl-solution-btn"),
         dcc.Download(id="dl-solution"),
+        html.Button("vibration modes", id="modes-btn", n_clicks=0,
+                    title="natural frequencies about the pose shown, the inputs held "
+                    "(rod and platform masses; pcmkit.analysis.modes)"),
+        html.Div(id="modes-list"),
     ], style=PANEL)
 
 
@@ -287,7 +291,7 @@ def register_move_callbacks(app: dash.Dash) -> None:
     >>> app = dash.Dash(__name__)
     >>> register_move_callbacks(app)
     >>> len(app.callback_map)
-    2
+    3
     """
     @app.callback(
         Output("view", "figure"), Output("readout", "children"), Output("message", "children"),
@@ -315,6 +319,30 @@ def register_move_callbacks(app: dash.Dash) -> None:
             if out[j] is no_update:
                 out[j] = [no_update] * len(ctx.outputs_list[j])
         return tuple(out)
+
+    @app.callback(Output("modes-list", "children"), Input("modes-btn", "n_clicks"),
+                  State("session", "data"), prevent_initial_call=True,
+                  running=[(Output("modes-btn", "disabled"), True, False)])
+    def show_modes(_n, sid):
+        from ...analysis.vibration import modes
+
+        s = session(sid)
+        sol = s.shown if s.shown is not None else s.last
+        key = s.design_key  # the design of that pose
+        if sol is None or key is None or not sol.converged:
+            return "no converged pose to vibrate about"
+        robot, _ = get_robot(key)
+        try:
+            with solve_lock(robot):
+                found = modes(robot, sol, count=6)
+        except ValueError as exc:  # e.g. a massless robot
+            return f"no modes: {exc}"
+        if not found.converged:
+            return f"no modes: {found.message}"
+        rows = [html.Li(f"{f:.4g} Hz ({kind})", className="mode-row")
+                for f, kind in zip(found.frequencies_hz, found.kinds, strict=True)]
+        head = ("" if found.stable else "unstable equilibrium: ") + found.message
+        return [html.Div(head), html.Ul(rows)]
 
     @app.callback(Output("dl-solution", "data"), Input("dl-solution-btn", "n_clicks"),
                   State("session", "data"), prevent_initial_call=True)
