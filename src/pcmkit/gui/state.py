@@ -30,6 +30,7 @@ import pcmkit
 MAX_SESSIONS = 32
 MAX_ROBOTS = 16
 _LOCK = threading.RLock()
+_STATUS_LOCK = threading.RLock()  # a slot's status and its worker's end change together
 _SESSIONS: OrderedDict[str, Session] = OrderedDict()
 _EVICTED: OrderedDict[str, None] = OrderedDict()  # ids of forgotten sessions (bounded)
 _ROBOTS: OrderedDict[str, tuple[Any, Any]] = OrderedDict()
@@ -200,6 +201,8 @@ class DriverSlot:
         The worker of the current home or run.
     status : dict
         What the driver does (``state``, ``k``/``n`` of a run, reported ``positions``...).
+    working : bool
+        A worker was started and has not written its last status yet (see :meth:`start`).
     version : int
         Counts the assignments to ``status`` (a page redraws the status only when it changed,
         so a message it shows is not overwritten by the same state).
@@ -224,11 +227,58 @@ class DriverSlot:
     status: dict[str, Any] = field(default_factory=lambda: {"state": "disconnected"})
     lock: threading.RLock = field(default_factory=threading.RLock)
     version: int = 0
+    working: bool = False
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name == "status":
-            object.__setattr__(self, "version", getattr(self, "version", 0) + 1)
+            with _STATUS_LOCK:
+                object.__setattr__(self, "version", getattr(self, "version", 0) + 1)
+                object.__setattr__(self, name, value)
+            return
         object.__setattr__(self, name, value)
+
+    def mark_stop_requested(self) -> bool:
+        """Show "stop requested" while a home or run is in progress; call before the stop.
+
+        The worker's last status (aborted, completed) is written after the driver saw the
+        stop, so it replaces this one; a status the worker wrote before (it had finished) is
+        kept. Returns whether the mark was made.
+
+        Examples
+        --------
+        >>> slot = DriverSlot("keops-delta", "sim")
+        >>> slot.mark_stop_requested(), slot.status["state"]  # idle: nothing to stop
+        (False, 'disconnected')
+        """
+        with _STATUS_LOCK:
+            if not self.working:
+                return False
+            self.status = {**self.status, "state": "stop requested"}
+            return True
+
+    def start(self, work: Any) -> None:
+        """Run ``work()`` in the slot's worker thread; the status it returns is the last one.
+
+        Examples
+        --------
+        >>> slot = DriverSlot("keops-delta", "sim")
+        >>> slot.start(lambda: {"state": "homed"}); slot.thread.join()
+        >>> slot.status["state"], slot.working
+        ('homed', False)
+        """
+        def target() -> None:
+            final = {"state": "aborted", "error": "the worker ended without a status"}
+            try:
+                final = work()
+            finally:
+                with _STATUS_LOCK:
+                    self.status = final
+                    self.working = False
+
+        with _STATUS_LOCK:
+            self.working = True
+        self.thread = threading.Thread(target=target, daemon=True, name="pcmkit-gui-driver")
+        self.thread.start()
 
     @property
     def busy(self) -> bool:
@@ -277,12 +327,11 @@ def stop_all() -> list[str]:
         if drv is None:
             continue
         name = f"{slot.design_key} ({slot.label or slot.kind})"
+        slot.mark_stop_requested()  # before the stop: the worker's last status replaces it
         try:
             drv.stop()  # thread-safe: a run in progress aborts
         except Exception as exc:  # noqa: BLE001 - the other drivers must still be stopped
             done.append(f"{name}: stop failed: {exc}")
             continue
-        if slot.busy:
-            slot.status = {**slot.status, "state": "stop requested"}
         done.append(f"{name}: stop sent")
     return done

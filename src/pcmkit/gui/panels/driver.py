@@ -14,7 +14,6 @@ Examples
 from __future__ import annotations
 
 import dataclasses
-import threading
 import time
 import uuid
 from typing import Any
@@ -331,14 +330,13 @@ def _driver_action(slot: Any, s: Any, key: str, action: str, kind: str = "sim",
 
     robot, _ = get_robot(key)
     with slot.lock:
-        busy = slot.busy
         if action == "drv-stop":
+            # marked before the stop is sent: the worker's "aborted" comes after and stays
+            slot.mark_stop_requested()
             if slot.driver is not None:
                 slot.driver.stop()  # thread-safe: takes the driver's lock; a run aborts
-            if busy:
-                slot.status = {**slot.status, "state": "stop requested"}
             return _driver_text(slot, slot.status)
-        if busy:
+        if slot.busy:
             raise RuntimeError("the driver is busy; press stop first")
         if action == "drv-connect":
             old, slot.driver, slot.label = slot.driver, None, ""
@@ -358,9 +356,9 @@ def _driver_action(slot: Any, s: Any, key: str, action: str, kind: str = "sim",
         drv = slot.driver
 
         if action == "drv-home":
-            def work() -> None:
+            def work() -> dict[str, Any]:
                 drv.home()
-                slot.status = {"state": "homed", "positions": drv.positions().tolist()}
+                return {"state": "homed", "positions": drv.positions().tolist()}
             slot.status = {"state": "homing"}
         else:
             if s.traj is None or s.traj_key != key:
@@ -382,22 +380,21 @@ def _driver_action(slot: Any, s: Any, key: str, action: str, kind: str = "sim",
                 slot.status = {"state": "running", "k": int(k), "n": int(n),
                                "positions": np.asarray(pos).tolist()}
 
-            def work() -> None:
+            def work() -> dict[str, Any]:
                 start = time.perf_counter()
                 res = drv.run(sp, on_progress=on_progress)
-                slot.status = {"state": _run_summary(robot, res, time.perf_counter() - start),
-                               "positions": drv.positions().tolist()}
+                return {"state": _run_summary(robot, res, time.perf_counter() - start),
+                        "positions": drv.positions().tolist()}
 
-        def guarded() -> None:
+        def guarded() -> dict[str, Any]:
             try:
-                work()
+                return work()
             except Exception as exc:  # noqa: BLE001 - reported in the page
                 try:
                     pos = drv.positions().tolist()
                 except Exception:  # noqa: BLE001
                     pos = None
-                slot.status = {"state": "aborted", "error": str(exc), "positions": pos}
+                return {"state": "aborted", "error": str(exc), "positions": pos}
 
-        slot.thread = threading.Thread(target=guarded, daemon=True, name="pcmkit-gui-driver")
-        slot.thread.start()
+        slot.start(guarded)
         return _driver_text(slot, slot.status)
