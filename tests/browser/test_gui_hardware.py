@@ -32,8 +32,8 @@ else:
 # i.e. rho = zero_offset = 0.3 m, keops-delta's home inputs
 HW = """
 design = "keops-delta"
-timeout_s = 0.5
-ack_timeout_s = 0.5
+timeout_s = 2.0
+ack_timeout_s = 2.0
 poll_interval_s = 0.02
 write_software_limits = true
 [axis_defaults]

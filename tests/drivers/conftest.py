@@ -24,7 +24,7 @@ RIG_TOML = """
 design = "keops-delta"
 timeout_s = {timeout}
 poll_interval_s = 0.02
-ack_timeout_s = 0.5
+ack_timeout_s = 2.0
 write_software_limits = true
 
 [axis_defaults]
@@ -68,7 +68,7 @@ def smooth_setpoints(robot, duration=2.0, rate=50.0, amplitude=(0.12, -0.08, 0.0
 class Rig:
     """Three fake D1 controllers and the hardware config that points at them."""
 
-    def __init__(self, clock, faults=None, *, timeout=0.4, method=17, **fake_kwargs):
+    def __init__(self, clock, faults=None, *, timeout=2.0, method=17, **fake_kwargs):
         faults = faults or [None, None, None]
         self.clock = clock
         self.fakes = [

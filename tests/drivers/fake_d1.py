@@ -73,7 +73,7 @@ class Faults:
     fault_code: int = 0x8611  # following error
     drop_after_setpoints: int | None = None
     slow_after_setpoints: int | None = None
-    slow_delay_s: float = 1.0
+    slow_delay_s: float = 4.0  # beyond the test rigs' reply timeout (2 s)
     start_in_fault: bool = False
 
 

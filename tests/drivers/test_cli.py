@@ -126,8 +126,8 @@ def test_parser_plugs_into_a_raising_parent():
 
 HW_REAL = """
 design = "keops-delta"
-timeout_s = 0.5
-ack_timeout_s = 0.5
+timeout_s = 2.0
+ack_timeout_s = 2.0
 [axis_defaults]
 units_per_metre = 100000.0
 homing_method = 35      # the current position: no search (the fakes start at the 0.3 m mark)

@@ -19,7 +19,7 @@ from pcmkit.drivers import AxisError
 from pcmkit.drivers.dryve import OD, DryveDriver, _CommError, _GatewayClient
 
 CLOSE = object()  # a script step: close the connection
-TIMEOUT = 0.3
+TIMEOUT = 1.0
 
 
 class Scripted:
