@@ -167,7 +167,8 @@ def test_compare_errors(tmp_path, capsys, keops_x, keops):
     assert err.startswith("pcmkit: comparison impossible: ") and "do not overlap" in err
     assert not (tmp_path / "c.png").exists()
     code, out, err = run(["compare", "rotational-delta", sp, imu], capsys)
-    assert code == 2 and "expected column 'rho_1_rad'" in _one_line_error(err)
+    assert code == 2
+    assert "column rho_1_m: input 1 is in rad: expected rho_1_rad" in _one_line_error(err)
     code, out, err = run(["compare", "keops-delta", sp, imu, "--mount", "-1,1,0,0"], capsys)
     assert code == 2 and "--mount: must be a unit quaternion" in _one_line_error(err)
 

@@ -136,8 +136,39 @@ def test_setpoints_written_by_a_trajectory_read_back(tmp_path, keops_x):
     np.testing.assert_allclose(table.quaternion, keops_x.quaternion, atol=1e-11)
     np.testing.assert_allclose(table.tilt, keops_x.tilt, atol=1e-11)
     assert table.rate == pytest.approx(50.0)
-    with pytest.raises(FileFormatError, match=r"column 'rho_1_m': expected column 'rho_1_rad'"):
+    with pytest.raises(FileFormatError,
+                       match="column rho_1_m: input 1 is in rad: expected rho_1_rad"):
         read_setpoints_csv(f, ["rad", "rad", "rad"])
+
+
+def test_setpoint_columns_are_read_by_name_by_one_reader(tmp_path, keops_x, keops):
+    """Columns in another order plus one of the user's: the same table; and a broken file
+    gets the same message from ``pcmkit run``'s reader and ``pcmkit compare``'s."""
+    from pcmkit.drivers import read_setpoints
+    from pcmkit.io import SetPointError
+
+    f = tmp_path / "sp.csv"
+    keops_x.write_csv(f)
+    lines = [ln.split(",") for ln in f.read_text().splitlines()]
+    order = list(reversed(range(len(lines[0]))))
+    g = tmp_path / "shuffled.csv"
+    g.write_text("\n".join(",".join([row[j] for j in order] + [extra]) for row, extra
+                           in zip(lines, ["note"] + ["ok"] * (len(lines) - 1), strict=True)))
+    a, b = read_setpoints_csv(f), read_setpoints_csv(g)
+    for name in ("t", "inputs", "input_rates", "position", "quaternion", "tilt"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert read_setpoints(g, keops).rho.tolist() == a.inputs.tolist()
+
+    lines[3][2] = "abc"
+    h = tmp_path / "broken.csv"
+    h.write_text("\n".join(",".join(row) for row in lines))
+    messages = []
+    for read in (lambda: read_setpoints_csv(h, ["m", "m", "m"]),
+                 lambda: read_setpoints(h, keops)):
+        with pytest.raises(SetPointError) as info:
+            read()
+        messages.append(str(info.value))
+    assert messages[0] == messages[1] == f"{h}: line 4, column rho_2_m: not a number: 'abc'"
 
 
 def test_setpoint_writer_refuses_nan_and_leaves_nothing(tmp_path, listing):

@@ -309,7 +309,9 @@ def test_setpoint_tables_for_compare(data, setpoint_table, stubs):
 
 
 def test_every_reader_is_fuzzed():
-    """A reader added later must be added here too (the readers of pcmkit.io and drivers)."""
+    """A reader added later must be added here too (the readers of pcmkit.io and drivers).
+
+    ``read_setpoint_text`` is the file half of both set-point readers (fuzzed above)."""
     import pcmkit.drivers.setpoints as sp
     import pcmkit.hardware.config as hw
     import pcmkit.io.imu as imu
@@ -319,7 +321,8 @@ def test_every_reader_is_fuzzed():
                if n.startswith(("read_", "load_")) and callable(getattr(m, n))
                and getattr(getattr(m, n), "__module__", "") == m.__name__}
     covered = {"pcmkit.io.paths.read_path_csv", "pcmkit.io.paths.read_setpoints_csv",
-               "pcmkit.io.paths.read_text", "pcmkit.io.imu.read_imu",
+               "pcmkit.io.paths.read_text", "pcmkit.io.paths.read_setpoint_text",
+               "pcmkit.io.imu.read_imu",
                "pcmkit.io.imu.read_mtmanager", "pcmkit.io.imu.read_imu_csv",
                "pcmkit.drivers.setpoints.read_setpoints", "pcmkit.hardware.config.load_hardware"}
     assert readers <= covered, readers - covered

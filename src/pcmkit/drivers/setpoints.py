@@ -26,21 +26,24 @@ Examples
 ... # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-pcmkit.drivers.setpoints.SetPointError: demo.csv: line 1: missing column rho_3_m (input 3, ...)
+pcmkit.io.paths.SetPointError: demo.csv: line 1: missing column rho_3_m (input 3, ...)
 """
 
 from __future__ import annotations
 
-import math
 import os
-import re
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..io.paths import FileFormatError, csv_rows
+from ..io.paths import MAX_SETPOINT_FILE_BYTES as MAX_FILE_BYTES
+from ..io.paths import (
+    SetPointError,
+    parse_setpoint_csv,
+    read_setpoint_text,
+)
 
 __all__ = [
     "MAX_DURATION_S",
@@ -58,49 +61,7 @@ MAX_DURATION_S = 3600.0
 #: Shortest time between consecutive set-points, s (1 kHz: faster than any controller here
 #: takes set-points, and the simulator's integration step).
 MIN_INTERVAL_S = 1e-3
-#: Largest set-point file read, bytes (a day of 1 kHz rows is below it).
-MAX_FILE_BYTES = 512 * 1024 * 1024
-
-_RHO = re.compile(r"^rho_(\d+)_(.*)$")
 _UNITS = ("m", "rad")
-
-
-class SetPointError(FileFormatError):
-    """A set-point file is malformed; the message is one line naming the line and column.
-
-    A :class:`~pcmkit.io.FileFormatError` (``path``, ``line``, ``column``, ``reason``), so
-    that one ``except`` catches every malformed input file; its message names the column
-    without quotes.
-
-    Attributes
-    ----------
-    source : str
-        The file (also ``path``).
-    line : int or None
-        1-based line of the file (the header is line 1).
-    column : str or None
-    problem : str
-        The problem alone (also ``reason``).
-
-    Examples
-    --------
-    >>> str(SetPointError("a.csv", "not a number: 'x'", line=3, column="t_s"))
-    "a.csv: line 3, column t_s: not a number: 'x'"
-    """
-
-    def __init__(self, source: str, problem: str, *, line: int | None = None,
-                 column: str | None = None) -> None:
-        super().__init__(source, problem, line=line, column=column)
-        self.source = self.path
-        self.problem = problem
-        self.reason = problem
-        where = []
-        if line is not None:
-            where.append(f"line {line}")
-        if column is not None:
-            where.append(f"column {column}")
-        loc = (", ".join(where) + ": ") if where else ""
-        self.args = (f"{self.source}: {loc}{problem}",)
 
 
 @dataclass(frozen=True)
@@ -130,7 +91,7 @@ class SetPoints:
     >>> SetPoints([0.0, 0.0], [[0.3], [0.3]], ("m",))  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    pcmkit.drivers.setpoints.SetPointError: <array>: set-point 1, column t_s: time must ...
+    pcmkit.io.paths.SetPointError: <array>: set-point 1, column t_s: time must ...
     """
 
     t: NDArray[np.float64]
@@ -233,25 +194,24 @@ def read_setpoints(path: str | os.PathLike[str], robot: Any) -> SetPoints:
     SetPointError
         A missing file, column or value, a wrong count or unit suffix, a non-number, NaN, or
         time that does not increase strictly.
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> read_setpoints("no-such.csv", pcmkit.load_design("keops-delta"))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pcmkit.io.paths.SetPointError: no-such.csv: cannot read the file: No such file or directory
     """
-    source = os.fspath(path)
-    if not source.strip():
-        raise SetPointError(source, "empty file name")
-    try:
-        with open(source, encoding="utf-8-sig", newline="") as fh:
-            text = fh.read(MAX_FILE_BYTES + 1)
-        if len(text) > MAX_FILE_BYTES:
-            raise SetPointError(source, f"larger than {MAX_FILE_BYTES // 2**20} MiB: not a "
-                                "set-point file for one run")
-    except OSError as exc:
-        raise SetPointError(source, f"cannot read the file: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise SetPointError(source, f"not a UTF-8 text file ({exc.reason})") from None
+    source, text = read_setpoint_text(path)
     return parse_setpoints(text, robot, source=source)
 
 
 def parse_setpoints(text: str, robot: Any, *, source: str = "<string>") -> SetPoints:
     """Parse set-point CSV text for a robot; see :func:`read_setpoints`.
+
+    The parsing is :func:`pcmkit.io.parse_setpoint_csv`'s (the one reader of the format);
+    the table is then checked as a :class:`SetPoints` (its duration and spacing).
 
     Parameters
     ----------
@@ -263,105 +223,20 @@ def parse_setpoints(text: str, robot: Any, *, source: str = "<string>") -> SetPo
     Returns
     -------
     SetPoints
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> parse_setpoints("t_s,rho_1_m,rho_2_m,rho_3_m\\n0,0.3,0.3,0.3\\n", robot).n_setpoints
+    1
     """
     design = getattr(robot, "design", robot)
-    names = [a.name for a in design.actuators]
-    units = ["rad" if a.kind == "rotary_arm" else "m" for a in design.actuators]
-    n = len(names)
-    rows = csv_rows(text, source, SetPointError)
-    if not rows:
-        raise SetPointError(source, "empty file: expected a header row "
-                            f"(t_s,rho_1_{units[0]},...) and set-points")
-    header_line, header = rows[0]
-    columns = [c.strip() for c in header]
-    seen: dict[str, int] = {}
-    for j, c in enumerate(columns):
-        if not c:
-            raise SetPointError(source, f"header field {j + 1} is empty", line=header_line)
-        if c in seen:
-            raise SetPointError(source, "duplicate column", line=header_line, column=c)
-        seen[c] = j
-    if "t_s" not in seen:
-        raise SetPointError(source, "missing column t_s (time, s)", line=header_line)
-    rho_col: dict[int, int] = {}
-    for j, c in enumerate(columns):
-        m = _RHO.match(c)
-        if not m:
-            continue
-        i, unit = int(m.group(1)), m.group(2)
-        if not 1 <= i <= n:
-            raise SetPointError(
-                source,
-                f"{design.name} has {n} inputs (rho_1 ... rho_{n}), this column is for input {i}",
-                line=header_line,
-                column=c,
-            )
-        if unit != units[i - 1]:
-            raise SetPointError(
-                source,
-                f"input {i} ({names[i - 1]}) of {design.name} is in {units[i - 1]}: expected "
-                f"rho_{i}_{units[i - 1]}",
-                line=header_line,
-                column=c,
-            )
-        if i in rho_col:
-            raise SetPointError(source, f"a second column for input {i}", line=header_line,
-                                column=c)
-        rho_col[i] = j
-    for i in range(1, n + 1):
-        if i not in rho_col:
-            raise SetPointError(
-                source,
-                f"missing column rho_{i}_{units[i - 1]} (input {i}, {names[i - 1]}, "
-                f"in {units[i - 1]})",
-                line=header_line,
-            )
-    if len(rows) < 2:
-        raise SetPointError(source, "no set-points after the header")
-    wanted = [("t_s", seen["t_s"])] + [(columns[rho_col[i]], rho_col[i]) for i in range(1, n + 1)]
-    values = np.empty((len(rows) - 1, n + 1))
-    lines = []
-    for r, (line, fields) in enumerate(rows[1:]):
-        if len(fields) != len(columns):
-            raise SetPointError(
-                source, f"expected {len(columns)} fields (as in the header), got {len(fields)}",
-                line=line,
-            )
-        for q, (name, j) in enumerate(wanted):
-            values[r, q] = _number(fields[j], source, line, name)
-        lines.append(line)
-    t = values[:, 0]
-    for r in range(1, t.size):
-        if not t[r] > t[r - 1]:
-            raise SetPointError(
-                source,
-                f"time must increase strictly: {t[r]:g} s after {t[r - 1]:g} s on line "
-                f"{lines[r - 1]}",
-                line=lines[r],
-                column="t_s",
-            )
-    return SetPoints(
-        t=t,
-        rho=values[:, 1:],
-        units=tuple(units),
-        source=source,
-        lines=tuple(lines),
-        columns=tuple(name for name, _ in wanted[1:]),
-    )
-
-
-def _number(text: str, source: str, line: int, column: str) -> float:
-    s = text.strip()
-    if not s:
-        raise SetPointError(source, "missing value", line=line, column=column)
-    try:
-        x = float(s)
-    except ValueError:
-        raise SetPointError(source, f"not a number: {s!r}", line=line, column=column) from None
-    if not math.isfinite(x):
-        raise SetPointError(source, f"must be a finite number, got {s!r}", line=line,
-                            column=column)
-    return x
+    cols = parse_setpoint_csv(
+        text, source, ["rad" if a.kind == "rotary_arm" else "m" for a in design.actuators],
+        input_names=[a.name for a in design.actuators], design_name=design.name)
+    return SetPoints(t=cols.t, rho=cols.rho, units=cols.units, source=source,
+                     lines=cols.lines, columns=cols.rho_columns)
 
 
 def setpoints_from_arrays(t: ArrayLike, rho: ArrayLike, robot: Any) -> SetPoints:

@@ -19,10 +19,13 @@ from .imu import (
 )
 from .paths import (
     FileFormatError,
+    SetpointColumns,
+    SetPointError,
     SetpointTable,
     TimedPath,
     atomic_write,
     atomic_write_text,
+    parse_setpoint_csv,
     read_path_csv,
     read_setpoints_csv,
     setpoint_header,
@@ -32,6 +35,8 @@ from .paths import (
 
 __all__ = [
     "FileFormatError",
+    "SetPointError",
+    "SetpointColumns",
     "ImuLog",
     "SetpointTable",
     "TimedPath",
@@ -42,6 +47,7 @@ __all__ = [
     "read_imu",
     "read_imu_csv",
     "read_mtmanager",
+    "parse_setpoint_csv",
     "read_path_csv",
     "read_setpoints_csv",
     "setpoint_header",

@@ -57,6 +57,11 @@ __all__ = [
     "setpoint_header",
     "write_setpoints_csv",
     "read_setpoints_csv",
+    "SetPointError",
+    "SetpointColumns",
+    "parse_setpoint_csv",
+    "read_setpoint_text",
+    "MAX_SETPOINT_FILE_BYTES",
 ]
 
 #: Tolerance on the norm of a quaternion read from a file (rows are normalised after the check).
@@ -700,17 +705,278 @@ def write_setpoints_csv(path: str | os.PathLike, t: ArrayLike, inputs: ArrayLike
     atomic_write_text(path, _csv_text(setpoint_header(input_units), table))
 
 
+class SetPointError(FileFormatError):
+    """A set-point file is malformed; the message is one line naming the line and column.
+
+    A :class:`FileFormatError` (``path``, ``line``, ``column``, ``reason``), so that one
+    ``except`` catches every malformed input file; its message names the column without
+    quotes. Raised by the one set-point reader, :func:`parse_setpoint_csv` (behind
+    :func:`read_setpoints_csv` and :func:`pcmkit.drivers.read_setpoints`).
+
+    Attributes
+    ----------
+    source : str
+        The file (also ``path``).
+    line : int or None
+        1-based line of the file (the header is line 1).
+    column : str or None
+    problem : str
+        The problem alone (also ``reason``).
+
+    Examples
+    --------
+    >>> str(SetPointError("a.csv", "not a number: 'x'", line=3, column="t_s"))
+    "a.csv: line 3, column t_s: not a number: 'x'"
+    """
+
+    def __init__(self, source: str, problem: str, *, line: int | None = None,
+                 column: str | None = None) -> None:
+        super().__init__(source, problem, line=line, column=column)
+        self.source = self.path
+        self.problem = problem
+        self.reason = problem
+        where = []
+        if line is not None:
+            where.append(f"line {line}")
+        if column is not None:
+            where.append(f"column {column}")
+        loc = (", ".join(where) + ": ") if where else ""
+        self.args = (f"{self.source}: {loc}{problem}",)
+
+
+#: Largest set-point file read, bytes (a day of 1 kHz rows is below it).
+MAX_SETPOINT_FILE_BYTES = 512 * 1024 * 1024
+_RHO = re.compile(r"^rho_(\d+)_(.*)$")
+
+
+@dataclass(frozen=True)
+class SetpointColumns:
+    """What :func:`parse_setpoint_csv` read: the time, the inputs and the columns asked for.
+
+    Attributes
+    ----------
+    t : (K,) s, strictly increasing.
+    rho : (K, n) inputs in their units.
+    lines : tuple of int
+        The file line of each row (the header's line counts).
+    rho_columns : tuple of str
+        The input columns' names, input 1 first.
+    units : tuple of str
+        Each input's unit (``"m"`` or ``"rad"``).
+    other : dict of str to (K,) array
+        The further columns asked for, by name.
+    """
+
+    t: NDArray[np.float64]
+    rho: NDArray[np.float64]
+    lines: tuple[int, ...]
+    rho_columns: tuple[str, ...]
+    units: tuple[str, ...]
+    other: dict[str, NDArray[np.float64]]
+
+
+def read_setpoint_text(path: str | os.PathLike) -> tuple[str, str]:
+    """The file name and text of a set-point CSV (at most :data:`MAX_SETPOINT_FILE_BYTES`).
+
+    Raises
+    ------
+    SetPointError
+        An empty name, a file that cannot be read, is not UTF-8 or is too large.
+
+    Examples
+    --------
+    >>> try:
+    ...     read_setpoint_text("/no/such/sp.csv")
+    ... except SetPointError as exc:
+    ...     print(exc)
+    /no/such/sp.csv: cannot read the file: No such file or directory
+    """
+    source = os.fspath(path)
+    if not source.strip():
+        raise SetPointError(source, "empty file name")
+    try:
+        with open(source, encoding="utf-8-sig", newline="") as fh:
+            text = fh.read(MAX_SETPOINT_FILE_BYTES + 1)
+    except OSError as exc:
+        raise SetPointError(source, f"cannot read the file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SetPointError(source, f"not a UTF-8 text file ({exc.reason})") from None
+    if len(text) > MAX_SETPOINT_FILE_BYTES:
+        raise SetPointError(source, f"larger than {MAX_SETPOINT_FILE_BYTES // 2**20} MiB: not "
+                            "a set-point file for one run")
+    return source, text
+
+
+def parse_setpoint_csv(text: str, source: str = "<string>",
+                       input_units: Sequence[str] | None = None, *,
+                       input_names: Sequence[str] | None = None, design_name: str | None = None,
+                       read: Sequence[str] = ()) -> SetpointColumns:
+    """Parse a set-point CSV: the one reader of the format (``pcmkit trajectory`` writes it).
+
+    The header names the columns; ``t_s`` and ``rho_1_<u>`` ... ``rho_n_<u>`` are read in
+    any order, with ``<u>`` the unit of input i (``m`` or ``rad``), and so are the columns
+    named in ``read``; every other column is ignored. Lines starting with ``#`` and blank
+    lines are skipped. Each problem is one line naming the file, the line and the column.
+
+    Parameters
+    ----------
+    text : str
+    source : str
+        The file, for messages.
+    input_units : sequence of {"m", "rad"}, optional
+        The design's input units; without them, the inputs and their units are those of the
+        header's ``rho_<i>_<u>`` columns.
+    input_names, design_name : optional
+        The inputs' and the design's names, for messages.
+    read : sequence of str
+        Further columns that must be present and hold finite numbers.
+
+    Returns
+    -------
+    SetpointColumns
+
+    Raises
+    ------
+    SetPointError
+
+    Examples
+    --------
+    >>> text = "t_s,note,rho_2_m,rho_1_m\\n0,a,0.3,0.31\\n0.5,b,0.3,0.32\\n"
+    >>> cols = parse_setpoint_csv(text, "demo.csv", ["m", "m"])
+    >>> cols.rho.tolist(), cols.lines
+    ([[0.31, 0.3], [0.32, 0.3]], (2, 3))
+    >>> parse_setpoint_csv("t_s,rho_1_m\\n0,0.3\\n", "demo.csv", ["m", "m"])
+    ... # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pcmkit.io.paths.SetPointError: demo.csv: line 1: missing column rho_2_m (input 2, in m)
+    """
+    rows = csv_rows(text, source, SetPointError)
+    first = input_units[0] if input_units else "m"
+    if not rows:
+        raise SetPointError(source, "empty file: expected a header row "
+                            f"(t_s,rho_1_{first},...) and set-points")
+    header_line, header = rows[0]
+    columns = [c.strip() for c in header]
+    seen: dict[str, int] = {}
+    for j, c in enumerate(columns):
+        if not c:
+            raise SetPointError(source, f"header field {j + 1} is empty", line=header_line)
+        if c in seen:
+            raise SetPointError(source, "duplicate column", line=header_line, column=c)
+        seen[c] = j
+    if "t_s" not in seen:
+        raise SetPointError(source, "missing column t_s (time, s)", line=header_line)
+    found = [(int(m.group(1)), m.group(2), j) for j, c in enumerate(columns)
+             if (m := _RHO.match(c))]
+    if input_units is None:  # the header says: rho_1 ... rho_n, each in m or rad
+        for i, unit, j in found:
+            if unit not in ("m", "rad"):
+                raise SetPointError(source, f"input {i}: the unit must be m or rad",
+                                    line=header_line, column=columns[j])
+        n_found = max((i for i, _, _ in found), default=0)
+        by_index = {i: unit for i, unit, _ in found}
+        input_units = [by_index.get(i, "m") for i in range(1, n_found + 1)]
+        if not input_units:
+            raise SetPointError(source, "missing column rho_1_m or rho_1_rad (input 1)",
+                                line=header_line)
+    units = tuple(str(u) for u in input_units)
+    n = len(units)
+    design = design_name or "the design"
+
+    def named(i: int) -> str:
+        return f" ({input_names[i - 1]})" if input_names else ""
+
+    rho_col: dict[int, int] = {}
+    for i, unit, j in found:
+        c = columns[j]
+        if not 1 <= i <= n:
+            raise SetPointError(source, f"{design} has {n} inputs (rho_1 ... rho_{n}), this "
+                                f"column is for input {i}", line=header_line, column=c)
+        if unit != units[i - 1]:
+            of = f" of {design_name}" if design_name else ""
+            raise SetPointError(source, f"input {i}{named(i)}{of} is in {units[i - 1]}: "
+                                f"expected rho_{i}_{units[i - 1]}", line=header_line, column=c)
+        if i in rho_col:
+            raise SetPointError(source, f"a second column for input {i}", line=header_line,
+                                column=c)
+        rho_col[i] = j
+    for i in range(1, n + 1):
+        if i not in rho_col:
+            name = f", {input_names[i - 1]}" if input_names else ""
+            raise SetPointError(source, f"missing column rho_{i}_{units[i - 1]} (input {i}"
+                                f"{name}, in {units[i - 1]})", line=header_line)
+    for c in read:
+        if c not in seen:
+            raise SetPointError(source, f"missing column {c}", line=header_line)
+    if len(rows) < 2:
+        raise SetPointError(source, "no set-points after the header")
+    wanted = ([("t_s", seen["t_s"])] + [(columns[rho_col[i]], rho_col[i])
+                                        for i in range(1, n + 1)]
+              + [(c, seen[c]) for c in read])
+    values = np.empty((len(rows) - 1, len(wanted)))
+    lines = []
+    for r, (line, fields) in enumerate(rows[1:]):
+        if len(fields) != len(columns):
+            raise SetPointError(source, f"expected {len(columns)} fields (as in the header), "
+                                f"got {len(fields)}", line=line)
+        for q, (name, j) in enumerate(wanted):
+            values[r, q] = _setpoint_number(fields[j], source, line, name)
+        lines.append(line)
+    t = values[:, 0]
+    for r in range(1, t.size):
+        if not t[r] > t[r - 1]:
+            raise SetPointError(source, f"time must increase strictly: {t[r]:g} s after "
+                                f"{t[r - 1]:g} s on line {lines[r - 1]}", line=lines[r],
+                                column="t_s")
+    return SetpointColumns(
+        t=t, rho=values[:, 1:1 + n], lines=tuple(lines),
+        rho_columns=tuple(name for name, _ in wanted[1:1 + n]), units=units,
+        other={c: values[:, 1 + n + k] for k, c in enumerate(read)})
+
+
+def _setpoint_number(text: str, source: str, line: int, column: str) -> float:
+    s = text.strip()
+    if not s:
+        raise SetPointError(source, "missing value", line=line, column=column)
+    try:
+        x = float(s)
+    except ValueError:
+        raise SetPointError(source, f"not a number: {s!r}", line=line, column=column) from None
+    if not math.isfinite(x):
+        raise SetPointError(source, f"must be a finite number, got {s!r}", line=line,
+                            column=column)
+    return x
+
+
+def _header_units(text: str, source: str) -> list[str]:
+    """The units of the header's ``rho_<i>_<u>`` columns, input 1 first (the rows unread)."""
+    for raw in _LINE_BREAK.split(text):
+        line = raw.strip()
+        if line and not line.startswith("#"):
+            header = csv_rows(line, source, SetPointError)[0][1]
+            found = {}
+            for c in header:
+                m = _RHO.match(c.strip())
+                if m and m.group(2) in ("m", "rad"):
+                    found[int(m.group(1))] = m.group(2)
+            return [found.get(i, "m") for i in range(1, max(found, default=0) + 1)]
+    return []
+
+
 def read_setpoints_csv(path: str | os.PathLike,
                        input_units: Sequence[str] | None = None) -> SetpointTable:
-    """Read a set-point CSV written by :func:`write_setpoints_csv` (``pcmkit trajectory``).
+    """Read a set-point CSV with its rates and poses (``pcmkit trajectory``'s columns).
+
+    Every column of :func:`setpoint_header` must be present (in any order; others are
+    ignored); the parsing is :func:`parse_setpoint_csv`'s, as for ``pcmkit run``.
 
     Parameters
     ----------
     path : path-like
     input_units : sequence of {"m", "rad"}, optional
-        The design's input units: the header must then be exactly
-        ``setpoint_header(input_units)``. Without it, the number of inputs and their units
-        are taken from the header.
+        The design's input units. Without them, the number of inputs and their units are
+        taken from the header.
 
     Returns
     -------
@@ -718,55 +984,46 @@ def read_setpoints_csv(path: str | os.PathLike,
 
     Raises
     ------
-    FileFormatError
-        A header that is not the set-point header (naming the first column that differs),
-        bad values (line and column), time not strictly increasing, non-unit quaternions.
+    SetPointError
+        A missing column or one in the wrong unit (naming it), bad values (line and column),
+        time not strictly increasing, non-unit quaternions, fewer than 2 rows.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     f = pathlib.Path(d) / "sp.csv"
+    ...     _ = f.write_text("t_s,rho_1_m\\n0,0.3\\n1,0.31\\n")
+    ...     read_setpoints_csv(f, ["m"])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pcmkit.io.paths.SetPointError: ...sp.csv: line 1: missing column rhodot_1_m_s
     """
-    header, hline, rows = _read_rows(path)
-    _duplicates(path, header, hline)
-    if input_units is None:
-        units = []
-        for name in header[1:]:
-            m = re.fullmatch(r"rho_(\d+)_(m|rad)", name)
-            if m is None:
-                break
-            units.append(m.group(2))
-        input_units = units
-    expected = setpoint_header(list(input_units))
-    for k, want in enumerate(expected):
-        got = header[k] if k < len(header) else None
-        if got != want:
-            col = got if got is not None else f"#{k + 1}"
-            reason = (f"expected column {want!r} here (set-point header: "
-                      f"{','.join(expected[:3])},...,tilt_deg)")
-            if got is None:
-                reason = f"missing column {want!r}"
-            raise FileFormatError(path, reason, line=hline, column=col)
-    if len(header) > len(expected):
-        raise FileFormatError(path, "unexpected extra column after tilt_deg", line=hline,
-                              column=header[len(expected)])
-    if len(rows) < 2:
-        raise FileFormatError(path, f"{len(rows)} data row(s): expected at least 2")
-    data = _table(path, header, rows)
-    lines = [ln for ln, _ in rows]
-    t = data[:, 0]
-    _check_time(path, t, lines, "t_s")
-    n = len(input_units)
-    q = data[:, 1 + 2 * n + 3: 1 + 2 * n + 7]
+    source, text = read_setpoint_text(path)
+    units = list(input_units) if input_units is not None else None
+    if units is None:  # the inputs come from the header's rho columns
+        units = _header_units(text, source)
+    n = len(units)
+    extra = setpoint_header(units)[1 + n:]
+    cols = parse_setpoint_csv(text, source, units, read=extra)
+    if cols.t.size < 2:
+        raise SetPointError(source, f"{cols.t.size} set-point(s): expected at least 2")
+    o = cols.other
+    q = np.column_stack([o[c] for c in _QUAT])
     norm = np.linalg.norm(q, axis=1)
     bad = np.flatnonzero(np.abs(norm - 1.0) > QUATERNION_FILE_TOL)
     if bad.size:
         k = int(bad[0])
-        raise FileFormatError(path, f"quaternion norm {norm[k]:.6g}, must be 1", line=lines[k],
-                              column="q0")
+        raise SetPointError(source, f"quaternion norm {norm[k]:.6g}, must be 1",
+                            line=cols.lines[k], column="q0")
     return SetpointTable(
-        t=t,
-        inputs=data[:, 1:1 + n],
-        input_rates=data[:, 1 + n:1 + 2 * n],
-        position=data[:, 1 + 2 * n:1 + 2 * n + 3],
+        t=cols.t,
+        inputs=cols.rho,
+        input_rates=np.column_stack([o[f"rhodot_{i + 1}_{u}_s"] for i, u in enumerate(units)]),
+        position=np.column_stack([o["x_m"], o["y_m"], o["z_m"]]),
         quaternion=q / norm[:, None],
-        parasitic_angle=np.radians(data[:, -2]),
-        tilt=np.radians(data[:, -1]),
-        input_units=tuple(input_units),
-        source=str(path),
+        parasitic_angle=np.radians(o["parasitic_angle_deg"]),
+        tilt=np.radians(o["tilt_deg"]),
+        input_units=tuple(units),
+        source=source,
     )
