@@ -16,16 +16,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .design import Design, RotaryArm
-from .engine import Engine, RobotData, jacobian_steps
+from .engine import Engine, jacobian_steps
 
 if TYPE_CHECKING:
     from .solution import Solution
 
 __all__ = ["Robot", "jacobian_steps"]
-
-# the engine's data under its old names (kept for code that imports them from here)
-_Layout = RobotData
-
 
 class Robot:
     """A parallel continuum robot: N Cosserat rods holding one rigid platform.

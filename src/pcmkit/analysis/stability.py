@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from ..engine import kernels as K
 from ..rod.reference import hat as _hat
-from ..rod.stability import condense_rod, stability_parameters, substeps
+from ..rod.stability import condense_rod, stability_parameters
 from ..rotations import matrix_from_quaternion
 
 __all__ = ["Stability", "condensed_stiffness", "marginal_tolerance", "reduced_eigenvalues",
@@ -359,29 +359,6 @@ def _tip_negatives(P: NDArray, joint: int) -> int:
     return int(P[5, 5] < 0)
 
 
-def _transitions(robot, sol, prms: NDArray):
-    """The solution's states on its RK4 grid and the transition matrix of every grid step
-    (integrated in as many sub-steps as the stiffest rod needs), from the solver's own
-    kernels: (s, Y, Phi)."""
-    lay = robot.engine.data
-    st = sol.state
-    s, Y = sol._arrays[0], sol._arrays[1]
-    N, n = lay.n_rods, Y.shape[1] - 1
-    sub = max(substeps(Y[i, k], float(s[i, -1]) / n, prms[i])
-              for i in range(N) for k in range(n))
-    _, dpos, length, dlength = robot.base_frames(st.inputs)
-    nodes = np.ascontiguousarray(Y[:, :n])
-    nr = lay.n_z + 6
-    Phi = np.empty((N, n, 12, 13))
-    robot.engine.linearize(
-        nodes, st.position, st.rotation, dpos, length, dlength,
-        robot.engine.applied_force(sol.force), sol.moment, K.MODE_FRESH, np.empty(nr),
-        np.empty((N, max(n - 1, 0), 12)), np.empty((nr, nr + robot.n_inputs)), Phi,
-        np.empty((N, 13)), nsteps=sub, jac_steps=sub,
-        data=robot.engine.with_parameters(prms))
-    return s, Y, Phi
-
-
 def condensed_stiffness(robot, sol) -> tuple[NDArray[np.float64], int]:
     """The reduced stiffness by the second route: the rods' condensed tip stiffnesses
     (:func:`pcmkit.rod.stability.condense_rod`) carried to the platform.
@@ -426,7 +403,7 @@ def _condense(robot, sol):
     lay = robot.engine.data
     prms = np.array([stability_parameters(p) for p in lay.prm])
     prms.setflags(write=False)  # as the layout's: the kernels' compiled signature
-    s, Y, Phi = _transitions(robot, sol, prms)
+    s, Y, Phi = robot.engine.transitions(sol, prms)
     nseg = Y.shape[1] - 1
     H = np.zeros((6, 6))
     rod_index = np.zeros(lay.n_rods, dtype=np.int64)

@@ -303,7 +303,6 @@ def modes(robot, sol, count: int = 6, near_hz: float | None = None) -> Modes:
     from ..engine import kernels as K
     from ..rod import reference as REF
     from ..rotations import matrix_from_quaternion
-    from .stability import _transitions
 
     if not isinstance(count, int | np.integer) or not 1 <= count <= 50:
         raise ValueError(f"count must be an integer in 1..50, got {count!r}")
@@ -313,7 +312,7 @@ def modes(robot, sol, count: int = 6, near_hz: float | None = None) -> Modes:
                      empty, empty, empty, np.zeros((0, 0, 0, 6)), (), empty)
     d = robot.engine.data
     N, Ls = d.n_rods, d.Ls
-    s_grid, Y, Phi = _transitions(robot, sol, d.prm)
+    s_grid, Y, Phi = robot.engine.transitions(sol)
     nK = Y.shape[1] - 1
     npts = nK + 1
     per_rod = 12 * npts

@@ -187,6 +187,56 @@ class Engine:
 
     MODE_RESIDUAL, MODE_STORED, MODE_FRESH = MODE_RESIDUAL, MODE_STORED, MODE_FRESH
 
+    def transitions(self, sol: Any, prm: NDArray[np.float64] | None = None):
+        """A solution's states on its RK4 grid and the transition matrix of every grid step.
+
+        Each step is integrated in as many sub-steps as the stiffest rod needs there
+        (:func:`pcmkit.rod.stability.substeps`), with the rod parameters ``prm`` (default the
+        design's; the stability check passes its own). What the stability check and the
+        vibration modes build on.
+
+        Parameters
+        ----------
+        sol : Solution
+            A converged solution of this robot.
+        prm : (N, 10) array, optional
+
+        Returns
+        -------
+        s : (N, n + 1) arc lengths of the grid, m.
+        Y : (N, n + 1, 13) states on it.
+        Phi : (N, n, 12, 13) transition matrices of the steps (the last column: the
+            inhomogeneous part).
+
+        Examples
+        --------
+        >>> import pcmkit
+        >>> robot = pcmkit.load_design("keops-delta")
+        >>> s, Y, Phi = robot.engine.transitions(robot.home_solution())
+        >>> Y.shape[1] == s.shape[1] == Phi.shape[1] + 1, Phi.shape[2:]
+        (True, (12, 13))
+        """
+        from ..rod.stability import substeps  # the rule is the rod's physics, above the engine
+
+        d = self.data
+        prm = d.prm if prm is None else prm
+        st = sol.state
+        s, Y = sol._arrays[0], sol._arrays[1]
+        N, n = d.n_rods, Y.shape[1] - 1
+        sub = max(substeps(Y[i, k], float(s[i, -1]) / n, prm[i])
+                  for i in range(N) for k in range(n))
+        _, dpos, length, dlength = self.base_frames(st.inputs)
+        nodes = np.ascontiguousarray(Y[:, :n])
+        nr = d.n_z + 6
+        Phi = np.empty((N, n, 12, 13))
+        self.linearize(
+            nodes, st.position, st.rotation, dpos, length, dlength,
+            self.applied_force(sol.force), sol.moment, MODE_FRESH, np.empty(nr),
+            np.empty((N, max(n - 1, 0), 12)), np.empty((nr, nr + d.n_inputs)), Phi,
+            np.empty((N, 13)), nsteps=sub, jac_steps=sub,
+            data=None if prm is d.prm else self.with_parameters(prm))
+        return s, Y, Phi
+
     def with_parameters(self, prm: NDArray[np.float64]) -> RobotData:
         """The robot's data with other rod parameters (N, 10), e.g. stiffer sub-stepped rods.
 
