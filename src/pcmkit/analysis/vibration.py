@@ -455,6 +455,21 @@ def modes(robot, sol, count: int = 6, near_hz: float | None = None) -> Modes:
     return _result(lam, sigma, count, shapes, tuple(kinds), s_grid, platform)
 
 
+_BLAS: Any = None
+
+
+def _one_blas_thread() -> Any:
+    """BLAS limited to one thread for a block: ARPACK's eigenvector step (dneupd) is small
+    dense products that cost far more CPU spread over threads than on one (docs/solver.md
+    "Vibration modes: cost"). The limit holds for the whole process while the block runs."""
+    global _BLAS
+    if _BLAS is None:  # after scipy.sparse.linalg is loaded: its BLAS is among the libraries
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS = ThreadpoolController()
+    return _BLAS.limit(limits=1, user_api="blas")
+
+
 def _solve_pencil(A0, A1, count: int, near_hz: float | None):
     """The ``count`` eigenvalues omega^2 of (A0 + omega^2 A1) x = 0 nearest (2 pi near_hz)^2
     (default 0), ascending, with their vectors: (lam, vecs, sigma); or "status: message".
@@ -480,7 +495,8 @@ def _solve_pencil(A0, A1, count: int, near_hz: float | None):
     # a fixed generic start: the same modes every run, and both of an equal pair
     v0 = np.random.default_rng(12345).standard_normal(n)
     try:
-        nu, vecs = spla.eigs(op, k=k_ask, which="LM", tol=1e-12, maxiter=20000, v0=v0)
+        with _one_blas_thread():
+            nu, vecs = spla.eigs(op, k=k_ask, which="LM", tol=1e-12, maxiter=20000, v0=v0)
     except spla.ArpackNoConvergence as exc:
         return f"not_converged: ARPACK did not converge: {exc}"
     keep = np.abs(nu) > 0

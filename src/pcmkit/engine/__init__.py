@@ -216,15 +216,14 @@ class Engine:
         >>> Y.shape[1] == s.shape[1] == Phi.shape[1] + 1, Phi.shape[2:]
         (True, (12, 13))
         """
-        from ..rod.stability import substeps  # the rule is the rod's physics, above the engine
+        from ..rod.stability import max_substeps  # the rod's physics, a layer above
 
         d = self.data
         prm = d.prm if prm is None else prm
         st = sol.state
         s, Y = sol._arrays[0], sol._arrays[1]
         N, n = d.n_rods, Y.shape[1] - 1
-        sub = max(substeps(Y[i, k], float(s[i, -1]) / n, prm[i])
-                  for i in range(N) for k in range(n))
+        sub = max(max_substeps(Y[i, :n], float(s[i, -1]) / n, prm[i]) for i in range(N))
         _, dpos, length, dlength = self.base_frames(st.inputs)
         nodes = np.ascontiguousarray(Y[:, :n])
         nr = d.n_z + 6

@@ -173,6 +173,27 @@ def substeps(y: NDArray, step: float, prm: NDArray) -> int:
     return max(1, int(np.ceil(step / (SEGMENT_FRACTION * length))))
 
 
+def max_substeps(Y: NDArray, step: float, prm: NDArray) -> int:
+    """The most sub-segments any grid step of a rod needs: ``max(substeps(y, step, prm))``
+    over the states ``Y`` (n, 13) of its grid, in one pass (a modes call meets every step).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> Y = np.zeros((3, 13)); Y[:, 3] = 1.0; Y[:, 9] = [8.0, 800.0, 0.0]
+    >>> prm = np.zeros(10); prm[0:3] = 1 / 0.0456
+    >>> max_substeps(Y, 0.0175, prm) == max(substeps(y, 0.0175, prm) for y in Y)
+    True
+    """
+    EI = 1.0 / max(prm[0], prm[1])
+    n = np.linalg.norm(Y[:, 7:10], axis=1)
+    m = np.linalg.norm(Y[:, 10:13], axis=1)
+    with np.errstate(divide="ignore"):
+        length = np.minimum(np.where(n > 0, np.sqrt(EI / np.where(n > 0, n, 1.0)), np.inf),
+                            np.where(m > 0, EI / np.where(m > 0, m, 1.0), np.inf))
+    return max(1, int(np.ceil(step / (SEGMENT_FRACTION * length)).max(initial=1)))
+
+
 @dataclass(frozen=True)
 class RodCondensation:
     """A rod's stiffness at its tip after its interior nodes are eliminated.
