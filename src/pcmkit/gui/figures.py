@@ -250,6 +250,98 @@ def robot_figure(robot: Any, sol: Any, home: Any, force: NDArray, ellipsoids: An
     return fig
 
 
+#: Largest displacement of a drawn mode, as a fraction of the longest rod (a mode has no size).
+MODE_AMPLITUDE = 0.08
+#: Frames per period of an animated mode, and periods one "play" runs through.
+MODE_FRAMES, MODE_PERIODS = 16, 3
+
+
+def mode_figure(robot: Any, sol: Any, found: Any, k: int, height: int = 420) -> go.Figure:
+    """The k-th vibration mode of ``found`` (:func:`pcmkit.analysis.modes` at ``sol``) drawn
+    over the equilibrium and animated through its period ("play"; the slider picks a phase).
+
+    The displacement is the mode shape scaled so that its largest point moves
+    :data:`MODE_AMPLITUDE` of the longest rod; the platform moves rigidly with the mode's
+    platform motion (dp, dphi).
+
+    Examples
+    --------
+    >>> import pcmkit
+    >>> from pcmkit.analysis import modes
+    >>> robot = pcmkit.load_design("keops-delta")
+    >>> sol = robot.home_solution()
+    >>> fig = mode_figure(robot, sol, modes(robot, sol, count=2), 0)
+    >>> len(fig.frames) == MODE_FRAMES * MODE_PERIODS, [t.name for t in fig.data]
+    (True, ['equilibrium', 'rods', 'platform'])
+    """
+    if not 0 <= k < len(found.frequencies_hz):
+        raise ValueError(f"mode must be in 0..{len(found.frequencies_hz) - 1}, got {k!r}")
+    rods = [np.asarray(r.position, dtype=float) for r in sol.rods]
+    dr = [np.asarray(found.shapes[k, i, :, 0:3], dtype=float) for i in range(len(rods))]
+    poly = platform_outline(robot, sol)
+    p = np.asarray(sol.position, dtype=float)
+    dp, dphi = np.asarray(found.platform[k, 0:3]), np.asarray(found.platform[k, 3:6])
+    dpoly = dp[None, :] + np.cross(dphi[None, :], poly - p[None, :])
+    biggest = max(max(float(np.linalg.norm(d, axis=1).max()) for d in dr),
+                  float(np.linalg.norm(dpoly, axis=1).max()))
+    length = float(max(r.s[-1] for r in sol.rods))
+    scale = MODE_AMPLITUDE * length / biggest if biggest > 0 else 0.0
+
+    def moving(a: float) -> list[dict[str, Any]]:
+        xs, ys, zs = _nan_join([r + a * d for r, d in zip(rods, dr, strict=True)])
+        q = poly + a * dpoly
+        return [{"x": xs, "y": ys, "z": zs},
+                {"x": q[:, 0].tolist(), "y": q[:, 1].tolist(), "z": q[:, 2].tolist()}]
+
+    fig = go.Figure()
+    xs, ys, zs = _nan_join(rods)
+    fig.add_scatter3d(x=xs, y=ys, z=zs, mode="lines", name="equilibrium",
+                      line={"color": "#bbb", "width": 3})
+    start = moving(0.0)
+    fig.add_scatter3d(**start[0], mode="lines", name="rods",
+                      line={"color": "#1f77b4", "width": 5})
+    fig.add_scatter3d(**start[1], mode="lines", name="platform",
+                      line={"color": "#d62728", "width": 7})
+    n = MODE_FRAMES * MODE_PERIODS
+    names = [f"{j}" for j in range(n)]
+    fig.frames = [go.Frame(name=names[j], traces=[1, 2],
+                           data=[go.Scatter3d(**d) for d in
+                                 moving(scale * np.sin(2 * np.pi * j / MODE_FRAMES))])
+                  for j in range(n)]
+    step_ms = max(20, int(1000 / MODE_FRAMES))
+    play = {"frame": {"duration": step_ms, "redraw": True}, "fromcurrent": True,
+            "transition": {"duration": 0}, "mode": "immediate"}
+    down = z_down(robot)
+    b = bounds(robot, sol)
+    pad = MODE_AMPLITUDE * length
+    rng = [[float(b[:, j].min() - pad), float(b[:, j].max() + pad)] for j in range(3)]
+    zaxis: dict[str, Any] = {"title": {"text": "z (m, pointing down)" if down else "z (m)"},
+                             "range": rng[2][::-1] if down else rng[2]}
+    f = float(found.frequencies_hz[k])
+    fig.update_layout(
+        height=height, margin={"l": 0, "r": 0, "t": 30, "b": 0},
+        title={"text": f"mode {k + 1}: {f:.4g} Hz ({found.kinds[k]}), drawn x{scale:.3g}",
+               "x": 0.02, "font": {"size": 13}},
+        showlegend=False,
+        scene={"aspectmode": "cube", "xaxis": {"title": {"text": "x (m)"}, "range": rng[0]},
+               "yaxis": {"title": {"text": "y (m)"}, "range": rng[1]}, "zaxis": zaxis,
+               "camera": {"eye": {"x": 1.3, "y": 1.3, "z": -0.8 if down else 0.8},
+                          "up": {"x": 0, "y": 0, "z": -1 if down else 1}}},
+        updatemenus=[{"type": "buttons", "showactive": False, "x": 0.02, "y": 0.02,
+                      "xanchor": "left", "yanchor": "bottom",
+                      "buttons": [{"label": "play", "method": "animate",
+                                   "args": [None, play]},
+                                  {"label": "pause", "method": "animate",
+                                   "args": [[None], {"frame": {"duration": 0, "redraw": False},
+                                                     "mode": "immediate"}]}]}],
+        sliders=[{"x": 0.2, "len": 0.78, "y": 0.02, "currentvalue": {"visible": False},
+                  "steps": [{"label": "", "method": "animate",
+                             "args": [[nm], {"frame": {"duration": 0, "redraw": True},
+                                             "mode": "immediate"}]} for nm in names]}],
+    )
+    return fig
+
+
 def apply_traces(fig: Any, traces: dict[int, dict[str, Any]]) -> Any:
     """Set trace properties on a figure or a :class:`dash.Patch` (same keys)."""
     for i, props in traces.items():

@@ -74,6 +74,9 @@ class Session:
     drv_note : dict or None
         The page's last driver action error (``slot``, the slot's status ``version`` then,
         ``text``, ``id``): shown instead of the status until the driver's status changes.
+    modes : tuple or None
+        The vibration modes listed (design key, the solution, :class:`Modes`), which the
+        mode animation draws.
     """
 
     design_key: str | None = None
@@ -93,6 +96,7 @@ class Session:
     ws_job: Any = None
     restored: bool = False
     drv_note: dict[str, Any] | None = None
+    modes: Any = None
     lock: threading.RLock = field(default_factory=threading.RLock)
 
 

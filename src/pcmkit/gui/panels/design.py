@@ -139,12 +139,18 @@ def register_design_callbacks(app: dash.Dash) -> None:
                   Output("ws-msg", "children", allow_duplicate=True),
                   Output("ws-plot", "figure", allow_duplicate=True),
                   Output("dl-traj-msg", "children", allow_duplicate=True),
+                  Output("modes-list", "children", allow_duplicate=True),
+                  Output("modes-pick", "options", allow_duplicate=True),
+                  Output("modes-pick", "value", allow_duplicate=True),
+                  Output("modes-pick", "style", allow_duplicate=True),
+                  Output("mode-view", "style", allow_duplicate=True),
                   Input("design-select", "value"), State("session", "data"),
                   prevent_initial_call=True)  # not on page load: a reload has nothing to clear
     def clear_on_design_switch(_name, sid):
-        # a trajectory, an IMU comparison and a workspace belong to one design
+        # a trajectory, an IMU comparison, a workspace and modes belong to one design
         s = session(sid)
         with s.lock:
+            s.modes = None
             s.traj, s.traj_solutions, s.traj_key, s.traj_label = None, (), None, ""
             s.imu_log, s.imu_label = None, ""
             s.ws, s.ws_label = None, ""
@@ -153,4 +159,4 @@ def register_design_callbacks(app: dash.Dash) -> None:
                 s.ws_job = None
         return (None, "", figures.empty_figure(EMPTY["traj"]), 0, 0, "", "",
                 figures.empty_figure(EMPTY["imu"]), "", "", figures.empty_figure(EMPTY["ws"]),
-                "")
+                "", "", [], None, {"display": "none"}, {"display": "none"})

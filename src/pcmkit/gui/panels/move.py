@@ -275,6 +275,10 @@ def move_panel() -> html.Div:
                     title="natural frequencies about the pose shown, the inputs held "
                     "(rod and platform masses; pcmkit.analysis.modes)"),
         html.Div(id="modes-list"),
+        dcc.RadioItems(id="modes-pick", options=[], value=None, inline=True,
+                       style={"display": "none"}),
+        dcc.Graph(id="mode-view", style={"display": "none"},
+                  config={"displaylogo": False}),
     ], style=PANEL)
 
 
@@ -291,7 +295,7 @@ def register_move_callbacks(app: dash.Dash) -> None:
     >>> app = dash.Dash(__name__)
     >>> register_move_callbacks(app)
     >>> len(app.callback_map)
-    3
+    4
     """
     @app.callback(
         Output("view", "figure"), Output("readout", "children"), Output("message", "children"),
@@ -320,29 +324,49 @@ def register_move_callbacks(app: dash.Dash) -> None:
                 out[j] = [no_update] * len(ctx.outputs_list[j])
         return tuple(out)
 
-    @app.callback(Output("modes-list", "children"), Input("modes-btn", "n_clicks"),
+    @app.callback(Output("modes-list", "children"), Output("modes-pick", "options"),
+                  Output("modes-pick", "value"), Output("modes-pick", "style"),
+                  Input("modes-btn", "n_clicks"),
                   State("session", "data"), prevent_initial_call=True,
                   running=[(Output("modes-btn", "disabled"), True, False)])
     def show_modes(_n, sid):
         from ...analysis.vibration import modes
 
         s = session(sid)
+        s.modes = None
+        hidden = ([], None, {"display": "none"})
         sol = s.shown if s.shown is not None else s.last
         key = s.design_key  # the design of that pose
         if sol is None or key is None or not sol.converged:
-            return "no converged pose to vibrate about"
+            return "no converged pose to vibrate about", *hidden
         robot, _ = get_robot(key)
         try:
             with solve_lock(robot):
                 found = modes(robot, sol, count=6)
         except ValueError as exc:  # e.g. a massless robot
-            return f"no modes: {exc}"
+            return f"no modes: {exc}", *hidden
         if not found.converged:
-            return f"no modes: {found.message}"
+            return f"no modes: {found.message}", *hidden
+        s.modes = (key, sol, found)
         rows = [html.Li(f"{f:.4g} Hz ({kind})", className="mode-row")
                 for f, kind in zip(found.frequencies_hz, found.kinds, strict=True)]
         head = ("" if found.stable else "unstable equilibrium: ") + found.message
-        return [html.Div(head), html.Ul(rows)]
+        options = [{"label": f" mode {k + 1}", "value": k} for k in range(len(rows))]
+        return ([html.Div(head), html.Ul(rows), html.Div("animate:")], options, None,
+                {"display": "block"})
+
+    @app.callback(Output("mode-view", "figure"), Output("mode-view", "style"),
+                  Input("modes-pick", "value"), State("session", "data"),
+                  prevent_initial_call=True)
+    def animate_mode(k, sid):
+        from ..figures import mode_figure
+
+        s = session(sid)
+        if k is None or s.modes is None:
+            return no_update, {"display": "none"}
+        key, sol, found = s.modes
+        robot, _ = get_robot(key)
+        return mode_figure(robot, sol, found, int(k)), {"display": "block"}
 
     @app.callback(Output("dl-solution", "data"), Input("dl-solution-btn", "n_clicks"),
                   State("session", "data"), prevent_initial_call=True)
