@@ -278,7 +278,7 @@ def move_panel() -> html.Div:
         dcc.RadioItems(id="modes-pick", options=[], value=None, inline=True,
                        style={"display": "none"}),
         dcc.Graph(id="mode-view", style={"display": "none"},
-                  config={"displaylogo": False}),
+                  config=figures.GRAPH_CONFIG),
     ], style=PANEL)
 
 
@@ -359,14 +359,12 @@ def register_move_callbacks(app: dash.Dash) -> None:
                   Input("modes-pick", "value"), State("session", "data"),
                   prevent_initial_call=True)
     def animate_mode(k, sid):
-        from ..figures import mode_figure
-
         s = session(sid)
         if k is None or s.modes is None:
             return no_update, {"display": "none"}
         key, sol, found = s.modes
         robot, _ = get_robot(key)
-        return mode_figure(robot, sol, found, int(k)), {"display": "block"}
+        return figures.mode_figure(robot, sol, found, int(k)), {"display": "block"}
 
     @app.callback(Output("dl-solution", "data"), Input("dl-solution-btn", "n_clicks"),
                   State("session", "data"), prevent_initial_call=True)
