@@ -394,6 +394,30 @@ def test_integrate_batch_lanes_are_independent(general):
         np.testing.assert_array_equal(traj[-1], y)
 
 
+@pytest.mark.parametrize("model", ["kirchhoff", "cosserat"])
+def test_constant_force_kernels_are_the_general_map(model):
+    """Without a distributed load the forces are constant: _batch_run_kh and _batch_run_ch
+    (one RK4 loop, _make_const_force_run) are the general kernel's map on such rods, to
+    rounding (the general one integrates n' = 0 as well)."""
+    prm = rod_parameters(EI, GJ, EA, 0.38 * EA, (0.0, 0.0, 0.0), model)
+    M = 21
+    Y0 = np.stack([_random_state() for _ in range(M)], axis=1)
+    P = np.repeat(prm[:, None], M, axis=1)
+    hs = (0.2 + 0.1 * RNG.random(M)) / 10
+    W0, off, nbk, nbc, nb = K._batch_pack(Y0, hs, P)
+    assert (nbk, nbc) == ((nb, nb) if model == "kirchhoff" else (0, nb))
+    special, general = W0.copy(), W0.copy()
+    (K._batch_run_kh if model == "kirchhoff" else K._batch_run_ch)(special, 0, nb, 10)
+    K._batch_run_gen(general, 0, nb, 10)
+    Ys, Yg = np.empty_like(Y0), np.empty_like(Y0)
+    K._batch_unpack(special, off, Ys)
+    K._batch_unpack(general, off, Yg)
+    np.testing.assert_array_equal(Ys[7:10], Y0[7:10])  # n: constant, not integrated
+    scale = np.abs(Yg).max(axis=1, keepdims=True) + 1e-300
+    assert np.max(np.abs(Ys - Yg) / scale) <= 1e-14
+    assert np.max(np.abs(Ys - Y0) / scale) > 1e-3  # the states did move
+
+
 # ----------------------------------------------------------------------------- singular values
 EPS = np.finfo(float).eps
 

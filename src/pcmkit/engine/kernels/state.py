@@ -63,9 +63,10 @@ def _fs(w, x, yq, z, n0, n1, n2, m0, m1, m2, k0, k1, k2, e0, e1, e2, f0, f1, f2,
 # stiffnesses 1/EI, 1/EI, 1/GJ, 1/GA, 1/GA, 1/EA and the distributed force f. A block's
 # lane loop (a whole RK4 step) has the fixed trip count KB and no branch, so LLVM
 # vectorises it across the segments without runtime checks, as _make_kstage. Padding lanes
-# hold the identity quaternion, zero forces and step size 0. The Kirchhoff rods without
-# distributed load (the common case: v = e3, n constant) have their own blocks and stage
-# code (_batch_run_kh), the others (_batch_run_gen) the blocks after them.
+# hold the identity quaternion, zero forces and step size 0. Rods without distributed load
+# (n constant along a segment) have blocks and stage code of their own, Kirchhoff ones
+# (v = e3: _batch_run_kh) and Cosserat ones (_batch_run_ch), both from one RK4 loop
+# (_make_const_force_run); the others (_batch_run_gen) take the blocks after them.
 SROWS = 24
 SBLOCK = SROWS * KB
 _SR_H = 13  # row of h
@@ -76,37 +77,43 @@ _SR_F = 20  # rows of f
 
 @njit(**_JIT)
 def _batch_is_general(P, j):
-    """Column j of P needs _batch_run_gen: a Cosserat rod or a distributed load."""
-    return P[9, j] > 0.5 or P[6, j] != 0.0 or P[7, j] != 0.0 or P[8, j] != 0.0
+    """Column j of P needs _batch_run_gen: a distributed load."""
+    return P[6, j] != 0.0 or P[7, j] != 0.0 or P[8, j] != 0.0
+
+
+@njit(**_JIT)
+def _batch_class(P, j):
+    """The kernel of column j of P: 0 _batch_run_kh (Kirchhoff, no distributed load),
+    1 _batch_run_ch (Cosserat, no distributed load), 2 _batch_run_gen (distributed load)."""
+    if _batch_is_general(P, j):
+        return 2
+    return 1 if P[9, j] > 0.5 else 0
 
 
 @njit(**_JIT)
 def _batch_pack(Y, hs, P):
     """The work buffer of _batch_run for the columns of Y (13, M) with step sizes hs (M) and
-    rod parameters P (10, M); returns (W, off, nbk, nb): off[j] the offset of column j's
-    lane, the columns of Kirchhoff rods without distributed load first (blocks 0 to nbk - 1,
-    _batch_run_kh), then the others (blocks nbk to nb - 1, _batch_run_gen). So a column's
-    path and arithmetic depend on its own parameters only, not on the other columns."""
+    rod parameters P (10, M); returns (W, off, nbk, nbc, nb): off[j] the offset of column
+    j's lane; the columns of Kirchhoff rods without distributed load first (blocks 0 to
+    nbk - 1, _batch_run_kh), then the Cosserat ones without (nbk to nbc - 1, _batch_run_ch),
+    then the others (nbc to nb - 1, _batch_run_gen). So a column's path and arithmetic
+    depend on its own parameters only, not on the other columns."""
     M = Y.shape[1]
-    mg = 0
+    count = np.zeros(3, dtype=np.int64)
     for j in range(M):
-        if _batch_is_general(P, j):
-            mg += 1
-    nbk = (M - mg + KB - 1) // KB
-    nb = nbk + (mg + KB - 1) // KB
+        count[_batch_class(P, j)] += 1
+    nbk = (count[0] + KB - 1) // KB
+    nbc = nbk + (count[1] + KB - 1) // KB
+    nb = nbc + (count[2] + KB - 1) // KB
     W = np.zeros(nb * SBLOCK)
     for i in range(nb * KB):
         W[(i // KB) * SBLOCK + 3 * KB + i % KB] = 1.0  # padding lanes: identity quaternion
     off = np.empty(M, dtype=np.int64)
-    ik = 0
-    ig = nbk * KB
+    nxt = np.array([0, nbk * KB, nbc * KB], dtype=np.int64)
     for j in range(M):
-        if _batch_is_general(P, j):
-            i = ig
-            ig += 1
-        else:
-            i = ik
-            ik += 1
+        g = _batch_class(P, j)
+        i = nxt[g]
+        nxt[g] += 1
         o = (i // KB) * SBLOCK + i % KB
         off[j] = o
         for r in range(N_STATE):
@@ -117,7 +124,7 @@ def _batch_pack(Y, hs, P):
             W[o + (_SR_K + a) * KB] = P[a, j]
             W[o + (_SR_E + a) * KB] = P[3 + a, j] if cos else 0.0
             W[o + (_SR_F + a) * KB] = P[6 + a, j]
-    return W, off, nbk, nb
+    return W, off, nbk, nbc, nb
 
 
 @njit(**_JIT)
@@ -130,8 +137,8 @@ def _batch_unpack(W, off, Y):
 
 
 @njit(**_JIT)
-def _fk(w, x, yq, z, n0, n1, n2, m0, m1, m2, k0, k1, k2):
-    """_fs of a Kirchhoff rod without distributed load: (p', q', m'), n' = 0."""
+def _fk(w, x, yq, z, n0, n1, n2, m0, m1, m2, k0, k1, k2, e0, e1, e2):
+    """_fs of a Kirchhoff rod without distributed load: (p', q', m'), n' = 0 (e unused)."""
     s, R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rot(w, x, yq, z)
     u0 = k0 * (R00 * m0 + R10 * m1 + R20 * m2)
     u1 = k1 * (R01 * m0 + R11 * m1 + R21 * m2)
@@ -147,53 +154,89 @@ def _fk(w, x, yq, z, n0, n1, n2, m0, m1, m2, k0, k1, k2):
 
 
 @njit(**_JIT)
-def _batch_run_kh(W, b0, b1, nsteps):
-    """_batch_run of the blocks b0 <= b < b1, Kirchhoff rods without distributed load
-    (n constant)."""
-    for _ in range(nsteps):
-        for b in range(b0, b1):
-            o = b * SBLOCK
-            for c in range(KB):
-                i = o + c
-                p0 = W[i]
-                p1 = W[i + KB]
-                p2 = W[i + 2 * KB]
-                w = W[i + 3 * KB]
-                x = W[i + 4 * KB]
-                yq = W[i + 5 * KB]
-                z = W[i + 6 * KB]
-                n0 = W[i + 7 * KB]
-                n1 = W[i + 8 * KB]
-                n2 = W[i + 9 * KB]
-                m0 = W[i + 10 * KB]
-                m1 = W[i + 11 * KB]
-                m2 = W[i + 12 * KB]
-                h = W[i + _SR_H * KB]
-                k0 = W[i + _SR_K * KB]
-                k1 = W[i + (_SR_K + 1) * KB]
-                k2 = W[i + (_SR_K + 2) * KB]
-                h2 = 0.5 * h
-                h6 = h / 6.0
-                a = _fk(w, x, yq, z, n0, n1, n2, m0, m1, m2, k0, k1, k2)
-                b_ = _fk(w + h2 * a[3], x + h2 * a[4], yq + h2 * a[5], z + h2 * a[6],
-                         n0, n1, n2, m0 + h2 * a[7], m1 + h2 * a[8], m2 + h2 * a[9],
-                         k0, k1, k2)
-                c_ = _fk(w + h2 * b_[3], x + h2 * b_[4], yq + h2 * b_[5], z + h2 * b_[6],
-                         n0, n1, n2, m0 + h2 * b_[7], m1 + h2 * b_[8], m2 + h2 * b_[9],
-                         k0, k1, k2)
-                d = _fk(w + h * c_[3], x + h * c_[4], yq + h * c_[5], z + h * c_[6],
-                        n0, n1, n2, m0 + h * c_[7], m1 + h * c_[8], m2 + h * c_[9],
-                        k0, k1, k2)
-                W[i] = p0 + h6 * (a[0] + 2.0 * b_[0] + 2.0 * c_[0] + d[0])
-                W[i + KB] = p1 + h6 * (a[1] + 2.0 * b_[1] + 2.0 * c_[1] + d[1])
-                W[i + 2 * KB] = p2 + h6 * (a[2] + 2.0 * b_[2] + 2.0 * c_[2] + d[2])
-                W[i + 3 * KB] = w + h6 * (a[3] + 2.0 * b_[3] + 2.0 * c_[3] + d[3])
-                W[i + 4 * KB] = x + h6 * (a[4] + 2.0 * b_[4] + 2.0 * c_[4] + d[4])
-                W[i + 5 * KB] = yq + h6 * (a[5] + 2.0 * b_[5] + 2.0 * c_[5] + d[5])
-                W[i + 6 * KB] = z + h6 * (a[6] + 2.0 * b_[6] + 2.0 * c_[6] + d[6])
-                W[i + 10 * KB] = m0 + h6 * (a[7] + 2.0 * b_[7] + 2.0 * c_[7] + d[7])
-                W[i + 11 * KB] = m1 + h6 * (a[8] + 2.0 * b_[8] + 2.0 * c_[8] + d[8])
-                W[i + 12 * KB] = m2 + h6 * (a[9] + 2.0 * b_[9] + 2.0 * c_[9] + d[9])
+def _fc(w, x, yq, z, n0, n1, n2, m0, m1, m2, k0, k1, k2, e0, e1, e2):
+    """_fs of a Cosserat rod without distributed load: (p', q', m'), n' = 0. The same
+    arithmetic as _fs for the other rows: where f = 0, _fs's n' is -0 and leaves n as it is."""
+    s, R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rot(w, x, yq, z)
+    u0 = k0 * (R00 * m0 + R10 * m1 + R20 * m2)
+    u1 = k1 * (R01 * m0 + R11 * m1 + R21 * m2)
+    u2 = k2 * (R02 * m0 + R12 * m1 + R22 * m2)
+    v0 = e0 * (R00 * n0 + R10 * n1 + R20 * n2)
+    v1 = e1 * (R01 * n0 + R11 * n1 + R21 * n2)
+    v2 = e2 * (R02 * n0 + R12 * n1 + R22 * n2) + 1.0
+    pd0 = R00 * v0 + R01 * v1 + R02 * v2
+    pd1 = R10 * v0 + R11 * v1 + R12 * v2
+    pd2 = R20 * v0 + R21 * v1 + R22 * v2
+    return (pd0, pd1, pd2,
+            0.5 * (-x * u0 - yq * u1 - z * u2),
+            0.5 * (w * u0 + yq * u2 - z * u1),
+            0.5 * (w * u1 - x * u2 + z * u0),
+            0.5 * (w * u2 + x * u1 - yq * u0),
+            -(pd1 * n2 - pd2 * n1),
+            -(pd2 * n0 - pd0 * n2),
+            -(pd0 * n1 - pd1 * n0))
+
+
+def _make_const_force_run(rhs):
+    """_batch_run of the blocks b0 <= b < b1 for rods without distributed load (n constant
+    along a segment: it is neither integrated nor written back), with the right-hand side
+    ``rhs`` (_fk: Kirchhoff, _fc: Cosserat); one RK4 loop for both kinds."""
+
+    @njit(**_JIT)
+    def run(W, b0, b1, nsteps):
+        for _ in range(nsteps):
+            for b in range(b0, b1):
+                o = b * SBLOCK
+                for c in range(KB):
+                    i = o + c
+                    p0 = W[i]
+                    p1 = W[i + KB]
+                    p2 = W[i + 2 * KB]
+                    w = W[i + 3 * KB]
+                    x = W[i + 4 * KB]
+                    yq = W[i + 5 * KB]
+                    z = W[i + 6 * KB]
+                    n0 = W[i + 7 * KB]
+                    n1 = W[i + 8 * KB]
+                    n2 = W[i + 9 * KB]
+                    m0 = W[i + 10 * KB]
+                    m1 = W[i + 11 * KB]
+                    m2 = W[i + 12 * KB]
+                    h = W[i + _SR_H * KB]
+                    k0 = W[i + _SR_K * KB]
+                    k1 = W[i + (_SR_K + 1) * KB]
+                    k2 = W[i + (_SR_K + 2) * KB]
+                    e0 = W[i + _SR_E * KB]
+                    e1 = W[i + (_SR_E + 1) * KB]
+                    e2 = W[i + (_SR_E + 2) * KB]
+                    h2 = 0.5 * h
+                    h6 = h / 6.0
+                    a = rhs(w, x, yq, z, n0, n1, n2, m0, m1, m2, k0, k1, k2, e0, e1, e2)
+                    b_ = rhs(w + h2 * a[3], x + h2 * a[4], yq + h2 * a[5], z + h2 * a[6],
+                             n0, n1, n2, m0 + h2 * a[7], m1 + h2 * a[8], m2 + h2 * a[9],
+                             k0, k1, k2, e0, e1, e2)
+                    c_ = rhs(w + h2 * b_[3], x + h2 * b_[4], yq + h2 * b_[5], z + h2 * b_[6],
+                             n0, n1, n2, m0 + h2 * b_[7], m1 + h2 * b_[8], m2 + h2 * b_[9],
+                             k0, k1, k2, e0, e1, e2)
+                    d = rhs(w + h * c_[3], x + h * c_[4], yq + h * c_[5], z + h * c_[6],
+                            n0, n1, n2, m0 + h * c_[7], m1 + h * c_[8], m2 + h * c_[9],
+                            k0, k1, k2, e0, e1, e2)
+                    W[i] = p0 + h6 * (a[0] + 2.0 * b_[0] + 2.0 * c_[0] + d[0])
+                    W[i + KB] = p1 + h6 * (a[1] + 2.0 * b_[1] + 2.0 * c_[1] + d[1])
+                    W[i + 2 * KB] = p2 + h6 * (a[2] + 2.0 * b_[2] + 2.0 * c_[2] + d[2])
+                    W[i + 3 * KB] = w + h6 * (a[3] + 2.0 * b_[3] + 2.0 * c_[3] + d[3])
+                    W[i + 4 * KB] = x + h6 * (a[4] + 2.0 * b_[4] + 2.0 * c_[4] + d[4])
+                    W[i + 5 * KB] = yq + h6 * (a[5] + 2.0 * b_[5] + 2.0 * c_[5] + d[5])
+                    W[i + 6 * KB] = z + h6 * (a[6] + 2.0 * b_[6] + 2.0 * c_[6] + d[6])
+                    W[i + 10 * KB] = m0 + h6 * (a[7] + 2.0 * b_[7] + 2.0 * c_[7] + d[7])
+                    W[i + 11 * KB] = m1 + h6 * (a[8] + 2.0 * b_[8] + 2.0 * c_[8] + d[8])
+                    W[i + 12 * KB] = m2 + h6 * (a[9] + 2.0 * b_[9] + 2.0 * c_[9] + d[9])
+
+    return run
+
+
+_batch_run_kh = _make_const_force_run(_fk)
+_batch_run_ch = _make_const_force_run(_fc)
 
 
 @njit(**_JIT)
@@ -250,12 +293,14 @@ def _batch_run_gen(W, b0, b1, nsteps):
 
 
 @njit(**_JIT)
-def _batch_run(W, nbk, nb, nsteps):
+def _batch_run(W, nbk, nbc, nb, nsteps):
     """nsteps RK4 steps of every lane of the nb blocks of W (_batch_pack), in place."""
     if nbk > 0:
         _batch_run_kh(W, 0, nbk, nsteps)
-    if nb > nbk:
-        _batch_run_gen(W, nbk, nb, nsteps)
+    if nbc > nbk:
+        _batch_run_ch(W, nbk, nbc, nsteps)
+    if nb > nbc:
+        _batch_run_gen(W, nbc, nb, nsteps)
 
 
 @njit(**_JIT)
@@ -268,8 +313,8 @@ def _integrate_batch(Y, hs, nsteps, P):
     column's arithmetic does not depend on M, on its lane or on the other columns, tested
     bitwise). Without distributed loads the forces are constant and are not updated.
     """
-    W, off, nbk, nb = _batch_pack(Y, hs, P)
-    _batch_run(W, nbk, nb, nsteps)
+    W, off, nbk, nbc, nb = _batch_pack(Y, hs, P)
+    _batch_run(W, nbk, nbc, nb, nsteps)
     _batch_unpack(W, off, Y)
 
 
@@ -304,10 +349,10 @@ def integrate(y0, length, nsteps, prm, traj):
     else:
         for r in range(N_STATE):
             traj[0, r] = Y[r, 0]
-        W, off, nbk, nb = _batch_pack(Y, hs, P)
+        W, off, nbk, nbc, nb = _batch_pack(Y, hs, P)
         one = np.int64(1)  # not a literal: the solver's compiled _batch_run, not a copy
         for i in range(nsteps):
-            _batch_run(W, nbk, nb, one)  # one step, the same arithmetic
+            _batch_run(W, nbk, nbc, nb, one)  # one step, the same arithmetic
             _batch_unpack(W, off, Y)
             for r in range(N_STATE):
                 traj[i + 1, r] = Y[r, 0]
@@ -364,10 +409,10 @@ def rod_shapes(nodes, seg_len, nsteps, prm, outer_radius, Y, strain, curvature):
             hb[j] = _step_size(seg_len[i], nsteps)
         for e in range(N_STATE):
             Y[i, 0, e] = nodes[i, 0, e]
-    W, off, nbk, nb = _batch_pack(Yb, hb, Pb)
+    W, off, nbk, nbc, nb = _batch_pack(Yb, hb, Pb)
     one = np.int64(1)  # not a literal: the solver's compiled _batch_run, not a copy
     for s in range(1, nsteps + 1):
-        _batch_run(W, nbk, nb, one)
+        _batch_run(W, nbk, nbc, nb, one)
         _batch_unpack(W, off, Yb)
         for i in range(N):
             for k in range(S):
