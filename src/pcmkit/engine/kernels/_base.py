@@ -4,9 +4,14 @@ Part of :mod:`pcmkit.engine.kernels` (array layouts and equations there)."""
 
 from __future__ import annotations
 
-from numba import njit
+from .._cache_guard import refresh
 
-from ...rod import _compile_notice
+# before any kernel is loaded: numba's cache of a kernel is stale when a callee's file changed
+refresh()
+
+from numba import njit  # noqa: E402
+
+from ...rod import _compile_notice  # noqa: E402
 
 _compile_notice.install()  # a line on stderr while numba compiles these kernels
 
