@@ -141,6 +141,20 @@ def test_setpoints_written_by_a_trajectory_read_back(tmp_path, keops_x):
         read_setpoints_csv(f, ["rad", "rad", "rad"])
 
 
+def test_setpoint_units_from_the_header_are_checked(tmp_path):
+    """Without the design's units the header gives them; a unit that is neither m nor rad,
+    or no input column at all, is named (not read as a file without inputs)."""
+    from pcmkit.io import SetPointError
+
+    f = tmp_path / "sp.csv"
+    for header, message in [("t_s,rho_1_deg", "line 2, column rho_1_deg: input 1: the unit "
+                             "must be m or rad"),
+                            ("t_s,x_m", "line 2: missing column rho_1_m or rho_1_rad")]:
+        f.write_text(f"# made by hand\n{header}\n0,1\n1,2\n")
+        with pytest.raises(SetPointError, match=message):
+            read_setpoints_csv(f)
+
+
 def test_setpoint_columns_are_read_by_name_by_one_reader(tmp_path, keops_x, keops):
     """Columns in another order plus one of the user's: the same table; and a broken file
     gets the same message from ``pcmkit run``'s reader and ``pcmkit compare``'s."""

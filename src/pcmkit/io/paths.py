@@ -870,16 +870,7 @@ def parse_setpoint_csv(text: str, source: str = "<string>",
     found = [(int(m.group(1)), m.group(2), j) for j, c in enumerate(columns)
              if (m := _RHO.match(c))]
     if input_units is None:  # the header says: rho_1 ... rho_n, each in m or rad
-        for i, unit, j in found:
-            if unit not in ("m", "rad"):
-                raise SetPointError(source, f"input {i}: the unit must be m or rad",
-                                    line=header_line, column=columns[j])
-        n_found = max((i for i, _, _ in found), default=0)
-        by_index = {i: unit for i, unit, _ in found}
-        input_units = [by_index.get(i, "m") for i in range(1, n_found + 1)]
-        if not input_units:
-            raise SetPointError(source, "missing column rho_1_m or rho_1_rad (input 1)",
-                                line=header_line)
+        input_units = _units_of(columns, source, header_line)
     units = tuple(str(u) for u in input_units)
     n = len(units)
     design = design_name or "the design"
@@ -949,19 +940,37 @@ def _setpoint_number(text: str, source: str, line: int, column: str) -> float:
     return x
 
 
+def _units_of(columns: Sequence[str], source: str, header_line: int) -> list[str]:
+    """The units of a header's ``rho_<i>_<u>`` columns, input 1 first (each m or rad)."""
+    found: dict[int, str] = {}
+    for c in columns:
+        m = _RHO.match(c.strip())
+        if m is None:
+            continue
+        if m.group(2) not in ("m", "rad"):
+            raise SetPointError(source, f"input {m.group(1)}: the unit must be m or rad",
+                                line=header_line, column=c.strip())
+        found[int(m.group(1))] = m.group(2)
+    if not found:
+        raise SetPointError(source, "missing column rho_1_m or rho_1_rad (input 1)",
+                            line=header_line)
+    return [found.get(i, "m") for i in range(1, max(found) + 1)]
+
+
 def _header_units(text: str, source: str) -> list[str]:
-    """The units of the header's ``rho_<i>_<u>`` columns, input 1 first (the rows unread)."""
-    for raw in _LINE_BREAK.split(text):
-        line = raw.strip()
+    """:func:`_units_of` the header line of a set-point text (the rows are not split)."""
+    pos, lineno = 0, 1
+    while pos <= len(text):
+        brk = _LINE_BREAK.search(text, pos)
+        end = brk.start() if brk else len(text)
+        line = text[pos:end].strip()
         if line and not line.startswith("#"):
-            header = csv_rows(line, source, SetPointError)[0][1]
-            found = {}
-            for c in header:
-                m = _RHO.match(c.strip())
-                if m and m.group(2) in ("m", "rad"):
-                    found[int(m.group(1))] = m.group(2)
-            return [found.get(i, "m") for i in range(1, max(found, default=0) + 1)]
-    return []
+            return _units_of(csv_rows(line, source, SetPointError)[0][1], source, lineno)
+        if brk is None:
+            break
+        pos, lineno = brk.end(), lineno + 1
+    raise SetPointError(source, "empty file: expected a header row (t_s,rho_1_m,...) and "
+                        "set-points")
 
 
 def read_setpoints_csv(path: str | os.PathLike,
